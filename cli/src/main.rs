@@ -6,8 +6,13 @@
 
 mod bench;
 mod check;
+mod fit;
+mod query;
 mod render;
 mod run;
+mod serve;
+mod study;
+mod sweep;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -75,6 +80,16 @@ enum Command {
         #[arg(long, num_args = 3, value_names = ["FALL", "SETTLE", "DENSE"], default_values_t = [10000u64, 15000, 5000])]
         phases: Vec<u64>,
     },
+    /// Run a sweep of a base scene over parameter ranges (surrogate training data).
+    Sweep(sweep::SweepArgs),
+    /// Fit a surrogate model to a sweep's dataset.
+    Fit(fit::FitArgs),
+    /// Ask a surrogate model for its outputs at given parameters (JSON out).
+    Query(query::QueryArgs),
+    /// Serve a surrogate model as JSON over HTTP (loopback by default).
+    Serve(serve::ServeArgs),
+    /// Studies: what accuracy costs in time.
+    Study(study::StudyArgs),
 }
 
 fn main() -> ExitCode {
@@ -94,6 +109,11 @@ fn main() -> ExitCode {
             threads,
             phases,
         } => bench::run(scene.as_deref(), threads, &phases),
+        Command::Sweep(a) => sweep::run(&a),
+        Command::Fit(a) => fit::run(&a),
+        Command::Query(a) => query::run(&a),
+        Command::Serve(a) => serve::run(&a),
+        Command::Study(a) => study::run(&a),
     };
     match r {
         Ok(()) => ExitCode::SUCCESS,

@@ -8,6 +8,7 @@ pub mod bodies;
 pub mod contacts;
 pub mod effects;
 pub mod force;
+pub mod gas;
 pub mod integrate;
 pub mod io;
 pub mod materials;

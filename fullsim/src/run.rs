@@ -166,6 +166,10 @@ pub fn run_scene(
         let path = frames_dir.join(&name);
         write_spheres_vtp(&path, &sim.world.particles, ExtraColumns::default())
             .map_err(|e| out_err(&path, e))?;
+        for e in sim.effects() {
+            e.write_frame(out, sim.clock)
+                .map_err(|err| out_err(out, err))?;
+        }
         pvd.add(sim.clock.time, &format!("particles/{name}"))
             .map_err(|e| out_err(&pvd_path, e))
     };

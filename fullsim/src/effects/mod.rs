@@ -112,6 +112,17 @@ pub trait Effect: Send {
     fn save(&self) -> serde_json::Value {
         serde_json::Value::Null
     }
+    /// Writes this effect's own fields for an output frame (e.g. the gas
+    /// grid as VTK) into `out` (the run's output folder), atomically; the
+    /// run calls it beside every particle frame. Returns the files written,
+    /// relative to `out`.
+    fn write_frame(
+        &self,
+        _out: &std::path::Path,
+        _clock: Clock,
+    ) -> std::io::Result<Vec<std::path::PathBuf>> {
+        Ok(Vec::new())
+    }
     /// Restores what `save` wrote.
     fn restore(&mut self, _state: &serde_json::Value) -> Result<(), String> {
         Ok(())

@@ -264,6 +264,15 @@ pub fn build_scene(
     if let Some(o) = &spec.observe {
         effects.push(Box::new(build_observe(&ctx, &spec, o, derived0.dt)?));
     }
+    if let Some(g) = &spec.gas {
+        effects.push(crate::gas::build_effect(
+            g,
+            &spec,
+            file,
+            &world,
+            derived0.dt,
+        )?);
+    }
     let settings = SimSettings {
         dt: derived0.dt,
         skin,

@@ -42,6 +42,8 @@ pub struct SceneFile {
     pub charging: Option<ChargingSpec>,
     pub cohesive_zone: Option<CohesiveZoneSpec>,
     pub observe: Option<ObserveSpec>,
+    /// Gas through the burden (effect `gas`).
+    pub gas: Option<crate::gas::GasSpec>,
     #[serde(default)]
     pub output: OutputSpec,
 }
