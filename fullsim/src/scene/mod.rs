@@ -12,6 +12,8 @@ pub mod error;
 pub mod insert;
 pub mod shapes;
 
+pub mod overrides;
+
 pub use build::{BuiltScene, Derived, build_scene, derive};
 pub use error::SceneError;
 
