@@ -1,7 +1,17 @@
 //! `hoogoven-rom`: surrogate (reduced-order) models of the burden.
 //!
-//! Not built yet: the evaluator, fitting and model files arrive with the
-//! surrogate issue. This crate is `no_std` from the start so that nothing
-//! std-only can creep in before then.
+//! Owns: the `no_std`, allocation-free evaluator of fitted models (always
+//! built); behind feature `std`, model files from/to paths and JSON
+//! summaries; behind feature `fit`, datasets, POD bases and the constrained
+//! least-squares fit; behind feature `capi`, the C ABI.
+//! Must not: allocate or use `std` in the evaluator (proven by `nostd-check/`),
+//! or use `unsafe` outside the C-ABI module.
 #![no_std]
-#![forbid(unsafe_code)]
+#![cfg_attr(not(feature = "capi"), forbid(unsafe_code))]
+#![cfg_attr(feature = "capi", deny(unsafe_code))]
+
+#[cfg(feature = "std")]
+extern crate std;
+
+#[cfg(feature = "fit")]
+pub mod dataset;

@@ -1,0 +1,2 @@
+//! Criterion benchmark of one surrogate query (filled in with the evaluator).
+fn main() {}
