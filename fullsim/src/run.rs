@@ -164,8 +164,18 @@ pub fn run_scene(
     let write_frame = |sim: &Simulation, pvd: &mut PvdSeries| -> Result<(), RunError> {
         let name = format!("{:08}.vtp", sim.clock.step);
         let path = frames_dir.join(&name);
-        write_spheres_vtp(&path, &sim.world.particles, ExtraColumns::default())
-            .map_err(|e| out_err(&path, e))?;
+        let columns: Vec<(&'static str, Vec<f64>)> = sim
+            .effects()
+            .iter()
+            .flat_map(|e| e.particle_columns(&sim.world, &sim.contacts, sim.clock))
+            .collect();
+        let scalars: Vec<(&str, &[f64])> =
+            columns.iter().map(|(n, v)| (*n, v.as_slice())).collect();
+        let extra = ExtraColumns {
+            scalars: &scalars,
+            vectors: &[],
+        };
+        write_spheres_vtp(&path, &sim.world.particles, extra).map_err(|e| out_err(&path, e))?;
         for e in sim.effects() {
             e.write_frame(out, sim.clock)
                 .map_err(|err| out_err(out, err))?;

@@ -123,6 +123,16 @@ pub trait Effect: Send {
     ) -> std::io::Result<Vec<std::path::PathBuf>> {
         Ok(Vec::new())
     }
+    /// Per-sphere columns this effect adds to particle frames (e.g. age,
+    /// compressive force), one value per owned sphere.
+    fn particle_columns(
+        &self,
+        _world: &World,
+        _contacts: &ContactSet,
+        _clock: Clock,
+    ) -> Vec<(&'static str, Vec<f64>)> {
+        Vec::new()
+    }
     /// Restores what `save` wrote.
     fn restore(&mut self, _state: &serde_json::Value) -> Result<(), String> {
         Ok(())

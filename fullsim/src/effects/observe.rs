@@ -4,17 +4,31 @@
 //! Owns: a grid over (radial coordinate, z) on which particle velocities
 //! and ages are averaged, the descent-velocity profile by radius at set
 //! heights, the deadman (cells slower than a fraction of the shaft mean
-//! descent), the ore share by radius in a band, and spin statistics by
-//! material. Must not: change the world.
+//! descent), the ore share by radius in a band, spin statistics by
+//! material, the compressive-force network (per-particle force, its
+//! distribution, the mean in a hearth band, wall normal force and stress
+//! by height), layer interfaces by radius and their curvature at the wall,
+//! and the entry time of every sphere (a column it keeps aligned).
+//! Must not: change the world.
 //!
 //! A particle is a free sphere or a clump (judged by its centre of mass).
-//! Its age is the time since it entered the bed (charging or the start).
+//! Its age (residence time so far) is the time since it entered the bed
+//! (charging or the start).
+//!
+//! Compressive force of a particle: the sum of the magnitudes of the normal
+//! contact forces on it (all its member spheres, pairs and walls), the
+//! quantity EDEM and the reference study colour force networks by. Pair
+//! normal forces are those of the last force pass (elastic + damping);
+//! wall normal forces are recomputed as the elastic Hertz force of the
+//! deepest contact of each wall (damping is negligible in a slow bed).
 
-use super::{Anomaly, Effect, Stage, StepContext};
+use super::{Anomaly, Clock, Effect, Stage, StepContext};
 use crate::Vec3;
+use crate::contacts::ContactSet;
 use crate::effects::cohesive::RadialCoordinate;
-use crate::particles::{MaterialId, NO_BODY};
-use std::collections::HashMap;
+use crate::particles::{MaterialId, NO_BODY, permute_column};
+use crate::world::World;
+use hoogoven_core::contact::hertz::hertz_normal_force;
 
 /// Settings of the observables.
 #[derive(Clone, Debug)]
@@ -42,6 +56,126 @@ pub struct ObserveSettings {
     pub every: u64,
     /// Depth of the slot [m] (to turn counts into areas), or 0 for 3D.
     pub depth: f64,
+    /// Hearth band (z0, z1) for the mean compressive force [m].
+    pub hearth: Option<(f64, f64)>,
+    /// Sides of the slot wall that carry the wall stress (2 for a full
+    /// slot, 1 for a half slot), used to turn wall force into stress.
+    pub wall_sides: f64,
+}
+
+/// Log-spaced bins of the compressive-force distribution: edges at
+/// `FORCE_BIN_MIN * 10^(k / FORCE_BINS_PER_DECADE)` [N].
+pub const FORCE_BIN_MIN: f64 = 1e-4;
+pub const FORCE_BINS_PER_DECADE: usize = 4;
+pub const FORCE_BINS: usize = 36;
+
+/// Compressive force of every owned sphere [N]: the sum of normal contact
+/// force magnitudes on it (pairs from the last force pass, walls as the
+/// elastic Hertz force of the deepest contact per wall).
+pub fn sphere_compressive_forces(world: &World, contacts: &ContactSet) -> Vec<f64> {
+    let p = &world.particles;
+    let owned = p.owned();
+    let mut f = vec![0.0; owned];
+    let list = &contacts.list;
+    if list.start.len() == owned + 1 {
+        for i in 0..owned {
+            for slot in list.range(i) {
+                if contacts.active.get(slot).copied().unwrap_or(0) == 0 {
+                    continue;
+                }
+                let j = list.nbr[slot] as usize;
+                let d = p.pos[j] - p.pos[i];
+                let n = d.norm();
+                if n <= 0.0 {
+                    continue;
+                }
+                let fnorm = (contacts.force_j[slot].dot(&d) / n).abs();
+                f[i] += fnorm;
+                let oj = if j < owned {
+                    j
+                } else {
+                    world.ghost_src[j - owned] as usize
+                };
+                f[oj] += fnorm;
+            }
+        }
+    }
+    if contacts.wall_start.len() == owned + 1 {
+        let nwalls = world.walls.names.len().max(1);
+        let mut deepest = vec![0.0f64; nwalls];
+        for (i, fi) in f.iter_mut().enumerate() {
+            let r = contacts.wall_start[i] as usize..contacts.wall_start[i + 1] as usize;
+            if r.is_empty() {
+                continue;
+            }
+            deepest.iter_mut().for_each(|d| *d = 0.0);
+            for k in r {
+                let prim = contacts.wall_prim[k] as usize;
+                if let Some(pc) = world.walls.contact(prim, &p.pos[i], p.radius[i]) {
+                    let w = world.walls.prims[prim].wall as usize;
+                    let e = world
+                        .materials
+                        .pair(p.material[i], world.walls.prims[prim].material)
+                        .hm
+                        .e_star;
+                    let fw = hertz_normal_force(e, p.radius[i], pc.contact.overlap);
+                    if w < nwalls && fw > deepest[w] {
+                        deepest[w] = fw;
+                    }
+                }
+            }
+            *fi += deepest.iter().sum::<f64>();
+        }
+    }
+    f
+}
+
+/// Wall normal force of every owned sphere's deepest contact with each
+/// wall, binned by the contact height: `bins[wall][iz]` [N].
+fn wall_forces_by_height(
+    world: &World,
+    contacts: &ContactSet,
+    z_min: f64,
+    z_max: f64,
+    nz: usize,
+) -> Vec<Vec<f64>> {
+    let p = &world.particles;
+    let owned = p.owned();
+    let nwalls = world.walls.names.len();
+    let mut bins = vec![vec![0.0; nz]; nwalls];
+    if contacts.wall_start.len() != owned + 1 {
+        return bins;
+    }
+    let mut deepest: Vec<(f64, f64)> = vec![(0.0, 0.0); nwalls];
+    for i in 0..owned {
+        let r = contacts.wall_start[i] as usize..contacts.wall_start[i + 1] as usize;
+        if r.is_empty() {
+            continue;
+        }
+        deepest.iter_mut().for_each(|d| *d = (0.0, 0.0));
+        for k in r {
+            let prim = contacts.wall_prim[k] as usize;
+            if let Some(pc) = world.walls.contact(prim, &p.pos[i], p.radius[i]) {
+                let w = world.walls.prims[prim].wall as usize;
+                let e = world
+                    .materials
+                    .pair(p.material[i], world.walls.prims[prim].material)
+                    .hm
+                    .e_star;
+                let fw = hertz_normal_force(e, p.radius[i], pc.contact.overlap);
+                if w < nwalls && fw > deepest[w].0 {
+                    deepest[w] = (fw, pc.contact.point.z);
+                }
+            }
+        }
+        for (w, &(fw, z)) in deepest.iter().enumerate() {
+            if fw > 0.0 && z >= z_min && z < z_max {
+                let iz = (((z - z_min) / (z_max - z_min)) * nz as f64) as usize;
+                bins[w][iz.min(nz - 1)] += fw;
+            }
+        }
+    }
+    bins
 }
 
 /// Accumulated samples.
@@ -56,13 +190,33 @@ pub struct ObserveEffect {
     cell_ore: Vec<f64>,
     /// Per material: sum of |omega| and count.
     spin: Vec<(f64, f64)>,
-    /// Entry time of every particle id seen.
-    entry: HashMap<u64, f64>,
+    /// Entry time of every owned sphere [s] (kept aligned with the set).
+    entry: Vec<f64>,
+    /// Time of the last sample [s] (entry time of spheres inserted next).
+    now: f64,
+    /// Compressive force distribution: counts per log bin, sum, sum of
+    /// squares, count and largest [N].
+    force_hist: Vec<f64>,
+    force_sum: f64,
+    force_sq: f64,
+    force_n: f64,
+    force_max: f64,
+    /// Hearth band: sum and count of particle compressive forces.
+    hearth_sum: f64,
+    hearth_n: f64,
+    /// Wall normal force by wall and height bin, summed over samples [N].
+    wall_force: Vec<Vec<f64>>,
+    wall_names: Vec<String>,
+    /// Layer interfaces of the last sample: per tag, median z by radial bin.
+    layers: Vec<(u32, Vec<f64>)>,
 }
 
 impl ObserveEffect {
-    pub fn new(s: ObserveSettings, materials: usize) -> Self {
+    /// `owned`: spheres already in the bed (entered at t = 0);
+    /// `walls`: the scene's wall names.
+    pub fn new(s: ObserveSettings, materials: usize, owned: usize, walls: Vec<String>) -> Self {
         let n = s.nr * s.nz;
+        let nz = s.nz;
         ObserveEffect {
             s,
             samples: 0,
@@ -71,7 +225,172 @@ impl ObserveEffect {
             cell_n: vec![0.0; n],
             cell_ore: vec![0.0; n],
             spin: vec![(0.0, 0.0); materials],
-            entry: HashMap::new(),
+            entry: vec![0.0; owned],
+            now: 0.0,
+            force_hist: vec![0.0; FORCE_BINS],
+            force_sum: 0.0,
+            force_sq: 0.0,
+            force_n: 0.0,
+            force_max: 0.0,
+            hearth_sum: 0.0,
+            hearth_n: 0.0,
+            wall_force: vec![vec![0.0; nz]; walls.len()],
+            wall_names: walls,
+            layers: Vec::new(),
+        }
+    }
+
+    /// Mean compressive force of particles in the hearth band [N].
+    pub fn hearth_mean_force(&self) -> f64 {
+        if self.hearth_n > 0.0 {
+            self.hearth_sum / self.hearth_n
+        } else {
+            f64::NAN
+        }
+    }
+
+    /// Mean compressive force of all particles [N].
+    pub fn mean_force(&self) -> f64 {
+        if self.force_n > 0.0 {
+            self.force_sum / self.force_n
+        } else {
+            f64::NAN
+        }
+    }
+
+    /// Layer interfaces of the last sample: per tag, median z of the
+    /// layer's particles in each radial bin (NaN where the layer has fewer
+    /// than three particles in the bin) [m].
+    pub fn layer_profiles(&self) -> &[(u32, Vec<f64>)] {
+        &self.layers
+    }
+
+    /// Curvature of each layer at the wall: height of the layer in its
+    /// outermost occupied radial bin minus its mean height over the bins
+    /// it fills [m]; only layers that fill at least 80 % of the bins.
+    /// Positive: the layer rises at the wall (held back by wall friction).
+    pub fn layer_wall_curvatures(&self) -> Vec<(u32, f64)> {
+        let nr = self.s.nr;
+        self.layers
+            .iter()
+            .filter_map(|(tag, z)| {
+                let filled: Vec<(usize, f64)> = z
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, v)| v.is_finite())
+                    .map(|(k, v)| (k, *v))
+                    .collect();
+                if (filled.len() as f64) < 0.8 * nr as f64 || filled.len() < 2 {
+                    return None;
+                }
+                let mean = filled.iter().map(|x| x.1).sum::<f64>() / filled.len() as f64;
+                let wall = filled.last().map(|x| x.1)?;
+                Some((*tag, wall - mean))
+            })
+            .collect()
+    }
+
+    /// Mean absolute wall curvature of the layers [m].
+    pub fn mean_wall_curvature(&self) -> f64 {
+        let c = self.layer_wall_curvatures();
+        if c.is_empty() {
+            f64::NAN
+        } else {
+            c.iter().map(|x| x.1.abs()).sum::<f64>() / c.len() as f64
+        }
+    }
+
+    /// Age (time since entering the bed) of every owned sphere [s].
+    pub fn ages(&self, now: f64) -> Vec<f64> {
+        self.entry.iter().map(|e| now - e).collect()
+    }
+
+    fn layer_snapshot(&mut self, world: &World) {
+        let p = &world.particles;
+        let nr = self.s.nr;
+        let mut by_tag: std::collections::BTreeMap<u32, Vec<Vec<f64>>> = Default::default();
+        for i in 0..p.owned() {
+            let b = p.body[i];
+            let pos = if b == NO_BODY {
+                p.pos[i]
+            } else {
+                let b = b as usize;
+                if world.bodies.member_particle[world.bodies.members(b).start] as usize != i {
+                    continue;
+                }
+                world.bodies.pos[b]
+            };
+            let r = self.s.radial.of(&pos);
+            if r >= self.s.r_max || pos.z < self.s.z_min || pos.z >= self.s.z_max {
+                continue;
+            }
+            let ir = (((r / self.s.r_max) * nr as f64) as usize).min(nr - 1);
+            by_tag
+                .entry(p.tag[i])
+                .or_insert_with(|| vec![Vec::new(); nr])[ir]
+                .push(pos.z);
+        }
+        self.layers = by_tag
+            .into_iter()
+            .map(|(tag, mut bins)| {
+                let med = bins
+                    .iter_mut()
+                    .map(|v| {
+                        if v.len() < 3 {
+                            return f64::NAN;
+                        }
+                        v.sort_by(f64::total_cmp);
+                        let m = v.len() / 2;
+                        if v.len() % 2 == 1 {
+                            v[m]
+                        } else {
+                            0.5 * (v[m - 1] + v[m])
+                        }
+                    })
+                    .collect();
+                (tag, med)
+            })
+            .collect();
+    }
+
+    fn sample_forces(&mut self, world: &World, contacts: &ContactSet) {
+        let p = &world.particles;
+        let f = sphere_compressive_forces(world, contacts);
+        for i in 0..p.owned() {
+            let b = p.body[i];
+            let (fi, z) = if b == NO_BODY {
+                (f[i], p.pos[i].z)
+            } else {
+                let b = b as usize;
+                let m = world.bodies.members(b);
+                if world.bodies.member_particle[m.start] as usize != i {
+                    continue;
+                }
+                let total: f64 = m.map(|k| f[world.bodies.member_particle[k] as usize]).sum();
+                (total, world.bodies.pos[b].z)
+            };
+            self.force_sum += fi;
+            self.force_sq += fi * fi;
+            self.force_n += 1.0;
+            self.force_max = self.force_max.max(fi);
+            if fi > 0.0 {
+                let k = ((fi / FORCE_BIN_MIN).log10() * FORCE_BINS_PER_DECADE as f64).floor();
+                let k = k.clamp(0.0, (FORCE_BINS - 1) as f64) as usize;
+                self.force_hist[k] += 1.0;
+            }
+            if let Some((z0, z1)) = self.s.hearth
+                && z >= z0
+                && z < z1
+            {
+                self.hearth_sum += fi;
+                self.hearth_n += 1.0;
+            }
+        }
+        let bins = wall_forces_by_height(world, contacts, self.s.z_min, self.s.z_max, self.s.nz);
+        for (acc, b) in self.wall_force.iter_mut().zip(bins) {
+            for (a, v) in acc.iter_mut().zip(b) {
+                *a += v;
+            }
         }
     }
 
@@ -223,6 +542,73 @@ impl ObserveEffect {
     }
 }
 
+fn finite_or_null(x: f64) -> serde_json::Value {
+    if x.is_finite() {
+        serde_json::json!(x)
+    } else {
+        serde_json::Value::Null
+    }
+}
+
+impl ObserveEffect {
+    fn force_report(&self) -> serde_json::Value {
+        let mean = self.mean_force();
+        let var = if self.force_n > 0.0 {
+            (self.force_sq / self.force_n - mean * mean).max(0.0)
+        } else {
+            f64::NAN
+        };
+        let edges: Vec<f64> = (0..=FORCE_BINS)
+            .map(|k| FORCE_BIN_MIN * 10f64.powf(k as f64 / FORCE_BINS_PER_DECADE as f64))
+            .collect();
+        let total: f64 = self.force_hist.iter().sum();
+        let fraction: Vec<f64> = self
+            .force_hist
+            .iter()
+            .map(|c| if total > 0.0 { c / total } else { 0.0 })
+            .collect();
+        serde_json::json!({
+            "mean_N": finite_or_null(mean),
+            "std_N": finite_or_null(var.sqrt()),
+            "max_N": self.force_max,
+            "histogram_edges_N": edges,
+            "histogram_fraction": fraction,
+        })
+    }
+
+    fn wall_report(&self) -> serde_json::Value {
+        let dz = (self.s.z_max - self.s.z_min) / self.s.nz as f64;
+        let z: Vec<f64> = (0..self.s.nz)
+            .map(|k| self.s.z_min + (k as f64 + 0.5) * dz)
+            .collect();
+        let per = if self.samples > 0 {
+            1.0 / self.samples as f64
+        } else {
+            0.0
+        };
+        let walls: Vec<serde_json::Value> = self
+            .wall_names
+            .iter()
+            .zip(&self.wall_force)
+            .map(|(name, f)| {
+                let force: Vec<f64> = f.iter().map(|v| v * per).collect();
+                let stress = if self.s.depth > 0.0 {
+                    serde_json::json!(
+                        force
+                            .iter()
+                            .map(|v| v / (dz * self.s.depth * self.s.wall_sides))
+                            .collect::<Vec<_>>()
+                    )
+                } else {
+                    serde_json::Value::Null
+                };
+                serde_json::json!({ "wall": name, "force_N": force, "stress_Pa": stress })
+            })
+            .collect();
+        serde_json::json!({ "z_bins_m": z, "walls": walls })
+    }
+}
+
 fn nan_to_null(v: &[f64]) -> serde_json::Value {
     serde_json::Value::Array(
         v.iter()
@@ -264,26 +650,22 @@ impl Effect for ObserveEffect {
         if averaging {
             self.samples += 1;
         }
+        self.now = t;
+        if !averaging {
+            return Ok(());
+        }
         for i in 0..p.owned() {
             let b = p.body[i];
-            let (id, pos, vel, omega) = if b == NO_BODY {
-                (p.id[i], p.pos[i], p.vel[i], p.omega[i])
+            let (pos, vel, omega) = if b == NO_BODY {
+                (p.pos[i], p.vel[i], p.omega[i])
             } else {
                 let b = b as usize;
                 if w.bodies.member_particle[w.bodies.members(b).start] as usize != i {
                     continue;
                 }
-                (
-                    w.bodies.id[b],
-                    w.bodies.pos[b],
-                    w.bodies.vel[b],
-                    w.bodies.omega[b],
-                )
+                (w.bodies.pos[b], w.bodies.vel[b], w.bodies.omega[b])
             };
-            let entry = *self.entry.entry(id).or_insert(t);
-            if !averaging {
-                continue;
-            }
+            let entry = self.entry.get(i).copied().unwrap_or(t);
             let m = p.material[i].0 as usize;
             self.spin[m].0 += omega.norm();
             self.spin[m].1 += 1.0;
@@ -296,7 +678,58 @@ impl Effect for ObserveEffect {
                 }
             }
         }
+        self.sample_forces(w, ctx.contacts);
+        self.layer_snapshot(w);
         Ok(())
+    }
+
+    fn on_permute(&mut self, order: &[u32]) {
+        permute_column(&mut self.entry, order);
+    }
+
+    fn on_retain(&mut self, old_to_new: &[u32]) {
+        let mut kept = vec![0.0; old_to_new.iter().filter(|&&k| k != u32::MAX).count()];
+        for (old, &new) in old_to_new.iter().enumerate() {
+            if new != u32::MAX {
+                kept[new as usize] = self.entry[old];
+            }
+        }
+        self.entry = kept;
+    }
+
+    fn on_insert(&mut self, first: usize, count: usize) {
+        debug_assert_eq!(first, self.entry.len());
+        self.entry.resize(first + count, self.now);
+    }
+
+    fn particle_columns(
+        &self,
+        world: &World,
+        contacts: &ContactSet,
+        clock: Clock,
+    ) -> Vec<(&'static str, Vec<f64>)> {
+        let p = &world.particles;
+        let f = sphere_compressive_forces(world, contacts);
+        // A clump's members all show the body's total.
+        let mut body_f = vec![0.0; world.bodies.len()];
+        for i in 0..p.owned() {
+            if p.body[i] != NO_BODY {
+                body_f[p.body[i] as usize] += f[i];
+            }
+        }
+        let force = (0..p.owned())
+            .map(|i| {
+                if p.body[i] == NO_BODY {
+                    f[i]
+                } else {
+                    body_f[p.body[i] as usize]
+                }
+            })
+            .collect();
+        vec![
+            ("residence_time", self.ages(clock.time)),
+            ("compressive_force", force),
+        ]
     }
 
     fn report(&self) -> serde_json::Value {
@@ -320,15 +753,23 @@ impl Effect for ObserveEffect {
             "deadman_volume_m3": if self.s.depth > 0.0 { serde_json::json!(area * self.s.depth) } else { serde_json::Value::Null },
             "ore_share_by_radius": nan_to_null(&self.ore_share()),
             "mean_spin_rad_per_s_by_material": nan_to_null(&self.mean_spin()),
+            "compressive_force": self.force_report(),
+            "hearth_mean_compressive_force_N": finite_or_null(self.hearth_mean_force()),
+            "wall_normal_force": self.wall_report(),
+            "layers": self.layers.iter().map(|(t, z)| serde_json::json!({ "tag": t, "z_by_radius_m": nan_to_null(z) })).collect::<Vec<_>>(),
+            "layer_wall_curvature_m": self.layer_wall_curvatures().iter().map(|(t, c)| serde_json::json!({ "tag": t, "curvature_m": c })).collect::<Vec<_>>(),
+            "mean_layer_wall_curvature_m": finite_or_null(self.mean_wall_curvature()),
         })
     }
 
     fn save(&self) -> serde_json::Value {
-        let mut entry: Vec<(u64, f64)> = self.entry.iter().map(|(k, v)| (*k, *v)).collect();
-        entry.sort_by_key(|e| e.0);
         serde_json::json!({
             "samples": self.samples, "vz": self.cell_vz, "age": self.cell_age, "n": self.cell_n,
-            "ore": self.cell_ore, "spin": self.spin, "entry": entry,
+            "ore": self.cell_ore, "spin": self.spin, "entry": self.entry, "now": self.now,
+            "force_hist": self.force_hist,
+            "force": [self.force_sum, self.force_sq, self.force_n, self.force_max],
+            "hearth": [self.hearth_sum, self.hearth_n],
+            "wall_force": self.wall_force, "layers": self.layers,
         })
     }
 
@@ -341,8 +782,20 @@ impl Effect for ObserveEffect {
         self.cell_n = serde_json::from_value(get("n")?).map_err(e)?;
         self.cell_ore = serde_json::from_value(get("ore")?).map_err(e)?;
         self.spin = serde_json::from_value(get("spin")?).map_err(e)?;
-        let entry: Vec<(u64, f64)> = serde_json::from_value(get("entry")?).map_err(e)?;
-        self.entry = entry.into_iter().collect();
+        self.entry = serde_json::from_value(get("entry")?).map_err(e)?;
+        self.now = serde_json::from_value(get("now")?).map_err(e)?;
+        self.force_hist = serde_json::from_value(get("force_hist")?).map_err(e)?;
+        let f: [f64; 4] = serde_json::from_value(get("force")?).map_err(e)?;
+        [self.force_sum, self.force_sq, self.force_n, self.force_max] = f;
+        let h: [f64; 2] = serde_json::from_value(get("hearth")?).map_err(e)?;
+        [self.hearth_sum, self.hearth_n] = h;
+        self.wall_force = serde_json::from_value(get("wall_force")?).map_err(e)?;
+        let layers: Vec<(u32, Vec<Option<f64>>)> =
+            serde_json::from_value(get("layers")?).map_err(e)?;
+        self.layers = layers
+            .into_iter()
+            .map(|(t, z)| (t, z.into_iter().map(|v| v.unwrap_or(f64::NAN)).collect()))
+            .collect();
         if self.cell_n.len() != self.s.nr * self.s.nz {
             return Err("grid size differs from the scene's".into());
         }

@@ -262,7 +262,14 @@ pub fn build_scene(
         effects.push(Box::new(build_cohesive(&ctx, &spec, c, derived0.dt)?));
     }
     if let Some(o) = &spec.observe {
-        effects.push(Box::new(build_observe(&ctx, &spec, o, derived0.dt)?));
+        effects.push(Box::new(build_observe(
+            &ctx,
+            &spec,
+            o,
+            derived0.dt,
+            world.particles.owned(),
+            world.walls.names.clone(),
+        )?));
     }
     if let Some(g) = &spec.gas {
         effects.push(crate::gas::build_effect(
@@ -1461,6 +1468,8 @@ fn build_observe(
     spec: &SceneFile,
     o: &super::ObserveSpec,
     dt: f64,
+    owned: usize,
+    wall_names: Vec<String>,
 ) -> Result<ObserveEffect, SceneError> {
     let f = |s: &str| format!("observe.{s}");
     let radial = match o.radial.as_str() {
@@ -1510,6 +1519,26 @@ fn build_observe(
     };
     let every = ((ctx.positive(&f("every"), o.every, "s")? / dt).round() as u64).max(1);
     let depth = spec.periodic.y.map_or(0.0, |[a, b]| b - a);
+    let hearth = match o.hearth {
+        Some([a, b]) if a.is_finite() && b > a => Some((a, b)),
+        Some(h) => {
+            return Err(ctx.err(
+                f("hearth"),
+                format!("{h:?}"),
+                "must be [z0, z1] with z0 < z1 [m]",
+            ));
+        }
+        None => None,
+    };
+    let wall_sides = if spec
+        .walls
+        .iter()
+        .any(|w| w.kind == "profile" && w.mode.as_deref() == Some("half_slot"))
+    {
+        1.0
+    } else {
+        2.0
+    };
     Ok(ObserveEffect::new(
         ObserveSettings {
             radial,
@@ -1526,7 +1555,11 @@ fn build_observe(
             average_from: o.average_from,
             every,
             depth,
+            hearth,
+            wall_sides,
         },
         spec.materials.len(),
+        owned,
+        wall_names,
     ))
 }

@@ -168,6 +168,8 @@ pub struct ObserveSpec {
     /// Sampling interval [s].
     #[serde(default = "default_observe_every")]
     pub every: f64,
+    /// Hearth band [z0, z1] for the mean compressive force [m].
+    pub hearth: Option<[f64; 2]>,
 }
 
 fn default_nr() -> usize {
