@@ -547,3 +547,153 @@ fn cdt_torque_opposes_spin_and_never_exceeds_stop_torque() {
     let tau = cdt_rolling_torque(mu_r, 2.0, lever, &Vec3::new(3.0, 0.0, 4.0), 1.0);
     assert!((tau - Vec3::new(-0.6, 0.0, -0.8) * (mu_r * 2.0 * lever)).norm() <= 1e-15);
 }
+
+/// Head-on sphere-plate impact integrated by plain velocity Verlet, the
+/// half-step velocity fed to the law (as the engine does), the contact
+/// starting at `phase` of a step; returns rebound / impact speed.
+fn verlet_plate_restitution(
+    e: f64,
+    steps_per_contact: f64,
+    phase: f64,
+    half_step_law: bool,
+) -> f64 {
+    let p = soft_params(e, 0.5);
+    let m = mass();
+    let v0 = 1.0;
+    let dt = hertz_contact_time(m, R, p.e_star, v0) / steps_per_contact;
+    let mut z = R + phase * v0 * dt;
+    let (mut v, mut f) = (-v0, 0.0);
+    let mut spring = Vec3::zeros();
+    let mut touched = false;
+    for _ in 0..100_000 {
+        v += 0.5 * dt * f / m;
+        z += v * dt;
+        f = 0.0;
+        if z < R {
+            touched = true;
+            let kin = ContactKinematics {
+                normal: -Vec3::z(),
+                overlap: R - z,
+                relative_velocity: Vec3::new(0.0, 0.0, v),
+                r_eff: R,
+                m_eff: m,
+            };
+            let cf = if half_step_law {
+                hertz_mindlin_force_half_step(&p, &kin, &mut spring, dt)
+            } else {
+                hertz_mindlin_force(&p, &kin, &mut spring, dt)
+            };
+            f = cf.force.z;
+        } else if touched {
+            return v / v0;
+        }
+        v += 0.5 * dt * f / m;
+    }
+    panic!("the impact did not end");
+}
+
+/// Issue 7: the half-step law gives the requested restitution at the
+/// engine's coarse step (23 steps per impact) where the plain law fed the
+/// half-step velocity is 11 % low at e = 0.1; and at e -> 0 it stays
+/// bounded (the implicit dashpot cannot make it unstable).
+#[test]
+fn issue7_half_step_dashpot_gives_the_requested_restitution() {
+    let phases = [0.1, 0.3, 0.5, 0.7, 0.9];
+    let mean = |e: f64, n: f64, half: bool| {
+        phases
+            .iter()
+            .map(|&ph| verlet_plate_restitution(e, n, ph, half))
+            .sum::<f64>()
+            / phases.len() as f64
+    };
+    for e in [0.1, 0.5, 0.9] {
+        let got = mean(e, 23.0, true);
+        assert!(
+            close(got, e, 0.02),
+            "half-step law, e = {e}: {got:.5} (tolerance 2 %)"
+        );
+    }
+    // The plain law with the half-step velocity lags: well below at e = 0.1.
+    let lagged = mean(0.1, 23.0, false);
+    assert!(
+        lagged < 0.95 * 0.1,
+        "plain law fed the half-step velocity: {lagged:.5}, expected the known lag below 0.095"
+    );
+    // e = 1e-4 at 10 steps per impact: finite, never more than the requested
+    // restitution plus the discretisation of the start (rebound within
+    // [0, 0.05 v0]).
+    for &ph in &phases {
+        let got = verlet_plate_restitution(1e-4, 10.0, ph, true);
+        assert!(
+            got.is_finite() && (0.0..0.05).contains(&got),
+            "e = 1e-4: {got}"
+        );
+    }
+}
+
+#[test]
+fn half_step_law_keeps_the_tangential_spring_and_tends_to_the_plain_law() {
+    let p = soft_params(0.3, 0.5);
+    let n = Vec3::new(0.0, 0.6, 0.8);
+    let v = Vec3::new(1e-3, 0.18, 0.24);
+    let kin = kinematics(n, 2e-5, v);
+    let (mut s_plain, mut s_half) = (Vec3::new(1e-7, 0.0, 0.0), Vec3::new(1e-7, 0.0, 0.0));
+    let plain = hertz_mindlin_force(&p, &kin, &mut s_plain, 1e-6);
+    let half = hertz_mindlin_force_half_step(&p, &kin, &mut s_half, 1e-6);
+    // Below the Coulomb limit the spring increment is v_t dt either way.
+    assert!(!plain.sliding && !half.sliding);
+    assert!((s_plain - s_half).norm() <= 1e-15 * s_plain.norm());
+    // Elastic part identical; the damped force differs by O(dt).
+    assert_eq!(plain.elastic_normal_force, half.elastic_normal_force);
+    // The damped force differs from the plain law's by O(dt): first order,
+    // and vanishing as dt -> 0.
+    let diff = |dt: f64| {
+        let (mut s1, mut s2) = (Vec3::zeros(), Vec3::zeros());
+        let a = hertz_mindlin_force(&p, &kin, &mut s1, dt).normal_force;
+        let b = hertz_mindlin_force_half_step(&p, &kin, &mut s2, dt).normal_force;
+        (b - a).abs() / a.abs()
+    };
+    let (d7, d6) = (diff(1e-7), diff(1e-6));
+    assert!(d7 < 1e-3, "dt = 1e-7 s: relative difference {d7:.2e}");
+    assert!(
+        (8.0..12.0).contains(&(d6 / d7)),
+        "first order in dt: ratio {:.3} for a 10x step",
+        d6 / d7
+    );
+}
+
+/// Issue 7: the implicitly resolved constant torque holds a body whose
+/// other torques it can balance, never exceeds its limit, and never
+/// reverses the spin.
+#[test]
+fn issue7_implicit_constant_torque_holds_or_opposes_without_reversing() {
+    let mut rng = Lcg(0x5EED_0007);
+    let dt = 1e-4;
+    for _ in 0..500 {
+        let l = rng.vec() * 1e-6;
+        let inertia = Vec3::new(1.0, 1.5, 2.0) * 1e-6 * (1.0 + 0.5 * rng.next());
+        let spin = Vec3::new(l.x / inertia.x, l.y / inertia.y, l.z / inertia.z);
+        let limit = 1e-2 * (0.5 + 0.5 * rng.next());
+        let tau = cdt_rolling_torque_implicit(limit, &l, &spin, dt);
+        assert!(tau.norm() <= limit * (1.0 + 1e-12));
+        let after = l + tau * dt;
+        if l.norm() <= limit * dt {
+            assert!(
+                after.norm() <= 1e-12 * l.norm(),
+                "held: the momentum must vanish"
+            );
+        } else {
+            assert!(close(tau.norm(), limit, 1e-12));
+            assert!(tau.dot(&spin) < 0.0, "opposes the spin");
+            assert!(after.dot(&l) >= 0.0, "never reverses");
+        }
+    }
+    assert_eq!(
+        cdt_rolling_torque_implicit(0.0, &Vec3::x(), &Vec3::x(), dt),
+        Vec3::zeros()
+    );
+    assert_eq!(
+        cdt_rolling_torque_implicit(f64::NAN, &Vec3::x(), &Vec3::x(), dt),
+        Vec3::zeros()
+    );
+}

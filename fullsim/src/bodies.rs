@@ -171,6 +171,27 @@ impl BodySet {
         }
     }
 
+    /// Adds the constant-torque rolling resistance of every body to its
+    /// torque (after `gather_forces`): the body's limit is the sum of its
+    /// members' `mu_r F_n R_i` in `limit` [N m], resolved on the angular
+    /// momentum and spin the body would reach by the next half step
+    /// ([`hoogoven_core::contact::cdt_rolling_torque_implicit`]).
+    pub fn resolve_constant_torque(&mut self, limit: &[f64], dt: f64) {
+        for b in 0..self.len() {
+            let m: f64 = self
+                .members(b)
+                .map(|k| limit[self.member_particle[k] as usize])
+                .sum();
+            if m <= 0.0 {
+                continue;
+            }
+            let trial = self.ang_mom[b] + self.torque[b] * dt;
+            let spin = world_omega(&self.quat[b], &self.inertia[b], &trial);
+            self.torque[b] +=
+                hoogoven_core::contact::cdt_rolling_torque_implicit(m, &trial, &spin, dt);
+        }
+    }
+
     /// First half of the velocity-Verlet step: half kick of velocity and
     /// angular momentum, drift of position and orientation.
     ///

@@ -74,6 +74,11 @@ pub struct ContactSet {
     pub wall_roll: Vec<Vec3>,
     /// Whether rolling springs are kept (EPSD on).
     pub with_roll: bool,
+    /// Rolling resistance limit `mu_r F_n R_j` of the second sphere of each
+    /// slot [N m]; empty unless the constant-torque model is on.
+    pub limit_j: Vec<f64>,
+    /// Whether `limit_j` is kept (constant-torque rolling on).
+    pub with_limit: bool,
 }
 
 /// Image code of every sphere (owned and ghost) for pair keys; empty without
@@ -165,6 +170,11 @@ impl ContactSet {
         } else {
             Vec::new()
         };
+        self.limit_j = if self.with_limit {
+            vec![0.0; slots]
+        } else {
+            Vec::new()
+        };
         self.build_wall_lists(particles, walls, skin);
         if history.pairs.is_empty() && history.walls.is_empty() {
             return;
@@ -239,7 +249,11 @@ impl ContactSet {
     /// Bytes held by the lists and history per owned sphere (for `check`).
     pub fn bytes(&self) -> usize {
         let v = std::mem::size_of::<Vec3>();
-        self.list.nbr.len() * (4 + 4 + 3 * v + if self.with_roll { v } else { 0 })
+        self.list.nbr.len()
+            * (4 + 4
+                + 3 * v
+                + if self.with_roll { v } else { 0 }
+                + if self.with_limit { 8 } else { 0 })
             + self.list.start.len() * 4
             + self.list.rev_start.len() * 4
             + self.wall_prim.len() * (4 + v + if self.with_roll { v } else { 0 })

@@ -19,8 +19,8 @@ use crate::materials::MaterialTable;
 use crate::particles::ParticleSet;
 use crate::walls::WallSet;
 use hoogoven_core::contact::{
-    ContactKinematics, EpsdContact, cdt_rolling_torque, epsd_rolling_inertia,
-    epsd_rolling_stiffness, hertz_mindlin_force,
+    ContactKinematics, EpsdContact, epsd_rolling_inertia, epsd_rolling_stiffness,
+    hertz_mindlin_force_half_step,
 };
 use rayon::prelude::*;
 
@@ -79,11 +79,18 @@ pub struct ForceInputs<'a> {
 
 /// Evaluates every contact and writes the total contact force and torque of
 /// every sphere (owned and ghost) into `force` / `torque` (overwritten).
+///
+/// With the constant-torque rolling model the rolling torque is not in
+/// `torque`: each sphere's limit `sum mu_r F_n R_i` over its contacts is
+/// written into `rolling_limit` (one per sphere, owned and ghost; empty for
+/// the other models) and resolved per body once every other torque is known
+/// ([`crate::integrate::resolve_constant_torque`]).
 pub fn contact_forces(
     inp: &ForceInputs,
     contacts: &mut ContactSet,
     force: &mut [Vec3],
     torque: &mut [Vec3],
+    rolling_limit: &mut [f64],
 ) -> ContactStats {
     let owned = inp.particles.owned();
     let nblocks = owned.div_ceil(BLOCK);
@@ -96,6 +103,11 @@ pub fn contact_forces(
     let sphere_bounds: Vec<usize> = (0..=nblocks).map(|b| (b * BLOCK).min(owned)).collect();
 
     let with_roll = contacts.with_roll;
+    let with_limit = contacts.with_limit;
+    debug_assert_eq!(
+        with_limit,
+        matches!(inp.rolling, RollingModel::ConstantTorque)
+    );
     let ContactSet {
         list,
         spring,
@@ -107,10 +119,16 @@ pub fn contact_forces(
         wall_prim,
         wall_spring,
         wall_roll,
+        limit_j,
         ..
     } = contacts;
     let (own_force, _) = force.split_at_mut(owned);
     let (own_torque, _) = torque.split_at_mut(owned);
+    let own_limit: &mut [f64] = if with_limit {
+        &mut rolling_limit[..owned]
+    } else {
+        &mut []
+    };
 
     let blocks = split_by(spring, &pair_bounds)
         .into_iter()
@@ -122,9 +140,11 @@ pub fn contact_forces(
         .zip(split_opt(wall_roll, &wall_bounds, with_roll))
         .zip(split_by(own_force, &sphere_bounds))
         .zip(split_by(own_torque, &sphere_bounds))
+        .zip(split_opt(limit_j, &pair_bounds, with_limit))
+        .zip(split_opt(own_limit, &sphere_bounds, with_limit))
         .enumerate()
         .map(
-            |(b, ((((((((s, fj), tj), act), r), ws), wr), f), t))| Block {
+            |(b, ((((((((((s, fj), tj), act), r), ws), wr), f), t), lj), li))| Block {
                 first: b * BLOCK,
                 spring: s,
                 force_j: fj,
@@ -135,6 +155,8 @@ pub fn contact_forces(
                 wall_roll: wr,
                 force: f,
                 torque: t,
+                limit_j: lj,
+                limit: li,
             },
         )
         .collect::<Vec<_>>();
@@ -156,6 +178,22 @@ pub fn contact_forces(
     let fj = &contacts.force_j;
     let tj = &contacts.torque_j;
     let active = &contacts.active;
+    if with_limit {
+        let lj = &contacts.limit_j;
+        rolling_limit[..total]
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(4096)
+            .for_each(|(p, l)| {
+                let mut ls = if p < owned { *l } else { 0.0 };
+                for &k in &rev_slot[rev_start[p] as usize..rev_start[p + 1] as usize] {
+                    if active[k as usize] != 0 {
+                        ls += lj[k as usize];
+                    }
+                }
+                *l = ls;
+            });
+    }
     force[..total]
         .par_iter_mut()
         .zip(torque[..total].par_iter_mut())
@@ -190,6 +228,9 @@ struct Block<'a> {
     wall_roll: &'a mut [Vec3],
     force: &'a mut [Vec3],
     torque: &'a mut [Vec3],
+    /// Constant-torque rolling limits (empty for the other models).
+    limit_j: &'a mut [f64],
+    limit: &'a mut [f64],
 }
 
 fn block_pass(
@@ -212,6 +253,7 @@ fn block_pass(
             (pos[i], vel[i], omega[i], radius[i], mass[i], material[i]);
         let mut fi = Vec3::zeros();
         let mut ti = Vec3::zeros();
+        let mut li_sum = 0.0;
         for k in list.range(i) {
             let j = list.nbr[k] as usize;
             let ks = k - slot0;
@@ -245,7 +287,7 @@ fn block_pass(
                 m_eff: mi * mj / (mi + mj),
             };
             let pair = inp.materials.pair(mati, material[j]);
-            let cf = hertz_mindlin_force(&pair.hm, &kin, &mut blk.spring[ks], dt);
+            let cf = hertz_mindlin_force_half_step(&pair.hm, &kin, &mut blk.spring[ks], dt);
             let arm_i = n * ai;
             let mut tq_i = arm_i.cross(&cf.force);
             let mut tq_j = (n * aj).cross(&cf.force);
@@ -257,13 +299,11 @@ fn block_pass(
                 kin.r_eff,
                 &n,
                 Side {
-                    arm: ai,
                     omega: wi,
                     mass: mi,
                     radius: ri,
                 },
                 Some(Side {
-                    arm: aj,
                     omega: wj,
                     mass: mj,
                     radius: rj,
@@ -274,6 +314,11 @@ fn block_pass(
             );
             tq_i += ri_tq;
             tq_j += rj_tq;
+            if !blk.limit.is_empty() {
+                let m = pair.mu_r * cf.normal_force.max(0.0);
+                li_sum += m * ai;
+                blk.limit_j[ks] = m * aj;
+            }
             fi += cf.force;
             ti += tq_i;
             blk.force_j[ks] = -cf.force;
@@ -355,7 +400,11 @@ fn block_pass(
                     m_eff: mi,
                 };
                 let pair = inp.materials.pair(mati, inp.walls.prims[prim].material);
-                let cf = hertz_mindlin_force(&pair.hm, &kin, &mut blk.wall_spring[ks], dt);
+                let cf =
+                    hertz_mindlin_force_half_step(&pair.hm, &kin, &mut blk.wall_spring[ks], dt);
+                if !blk.limit.is_empty() {
+                    li_sum += pair.mu_r * cf.normal_force.max(0.0) * ai;
+                }
                 let mut tq = (n * ai).cross(&cf.force);
                 tq += rolling_torques(
                     inp.rolling,
@@ -365,7 +414,6 @@ fn block_pass(
                     ri,
                     &n,
                     Side {
-                        arm: ai,
                         omega: wi,
                         mass: mi,
                         radius: ri,
@@ -386,6 +434,9 @@ fn block_pass(
         }
         *fi_out = fi;
         *ti_out = ti;
+        if !blk.limit.is_empty() {
+            blk.limit[li] = li_sum;
+        }
     }
     st
 }
@@ -393,8 +444,6 @@ fn block_pass(
 /// One body of a contact, as the rolling models see it.
 #[derive(Clone, Copy)]
 struct Side {
-    /// Centre to contact point [m].
-    arm: f64,
     omega: Vec3,
     mass: f64,
     radius: f64,
@@ -420,13 +469,9 @@ fn rolling_torques(
 ) -> (Vec3, Vec3) {
     match model {
         RollingModel::None => (Vec3::zeros(), Vec3::zeros()),
-        RollingModel::ConstantTorque => {
-            let cdt = |s: &Side| {
-                let stop = 0.4 * s.mass * s.radius * s.radius * s.omega.norm() / dt;
-                cdt_rolling_torque(mu_r, cf.normal_force, s.arm, &s.omega, stop)
-            };
-            (cdt(&i), j.as_ref().map_or(Vec3::zeros(), cdt))
-        }
+        // NOTE: the constant torque is resolved per body after the pass
+        // (its limits are gathered in `block_pass`), not here.
+        RollingModel::ConstantTorque => (Vec3::zeros(), Vec3::zeros()),
         RollingModel::Epsd { damping_ratio } => {
             let (mj, rj, wj) = j.map_or((f64::INFINITY, f64::INFINITY, Vec3::zeros()), |s| {
                 (s.mass, s.radius, s.omega)

@@ -92,6 +92,9 @@ pub struct Simulation {
     pub stats: ContactStats,
     pub timers: Timers,
     pub anomalies: Vec<Anomaly>,
+    /// Constant-torque rolling limit per sphere (scratch of the force pass;
+    /// empty for the other rolling models).
+    rolling_limit: Vec<f64>,
     pool: std::sync::Arc<rayon::ThreadPool>,
 }
 
@@ -115,9 +118,11 @@ impl Simulation {
             calls[stage.index()] = list;
         }
         let with_roll = matches!(settings.rolling, RollingModel::Epsd { .. });
+        let mut contacts = ContactSet::new(with_roll);
+        contacts.with_limit = matches!(settings.rolling, RollingModel::ConstantTorque);
         Ok(Simulation {
             world,
-            contacts: ContactSet::new(with_roll),
+            contacts,
             clock: Clock {
                 step: 0,
                 time: 0.0,
@@ -134,6 +139,7 @@ impl Simulation {
             stats: ContactStats::default(),
             timers: Timers::default(),
             anomalies: Vec::new(),
+            rolling_limit: Vec::new(),
             pool: std::sync::Arc::new(pool),
         })
     }
@@ -244,12 +250,38 @@ impl Simulation {
             rolling: self.settings.rolling,
             dt: self.settings.dt,
         };
-        self.stats = contact_forces(&inp, &mut self.contacts, &mut force, &mut torque);
+        let mut limit = std::mem::take(&mut self.rolling_limit);
+        if self.contacts.with_limit {
+            limit.resize(self.world.particles.len(), 0.0);
+        }
+        self.stats = contact_forces(
+            &inp,
+            &mut self.contacts,
+            &mut force,
+            &mut torque,
+            &mut limit,
+        );
         self.world.particles.force = force;
         self.world.particles.torque = torque;
         self.timers.add("contact", t.elapsed());
         self.run_stage(Stage::Force)?;
-        self.run_stage(Stage::PostForce)
+        self.run_stage(Stage::PostForce)?;
+        if self.contacts.with_limit {
+            let t = Instant::now();
+            // Ghost limits onto their sources, in ghost order (deterministic).
+            let owned = self.world.particles.owned();
+            for (g, &src) in self.world.ghost_src.iter().enumerate() {
+                limit[src as usize] += limit[owned + g];
+            }
+            let dt = self.settings.dt;
+            integrate::resolve_constant_torque(&mut self.world.particles, &limit, dt);
+            if !self.world.bodies.is_empty() {
+                self.world.bodies.resolve_constant_torque(&limit, dt);
+            }
+            self.timers.add("contact", t.elapsed());
+        }
+        self.rolling_limit = limit;
+        Ok(())
     }
 
     /// Rebuilds every list: carries history by identity, applies pending
@@ -398,7 +430,9 @@ impl Simulation {
     pub fn restore(&mut self, clock: Clock, rebuilds: u64, history: HistoryMap) {
         self.clock = clock;
         self.rebuilds = rebuilds;
+        let with_limit = self.contacts.with_limit;
         self.contacts = ContactSet::new(self.contacts.with_roll);
+        self.contacts.with_limit = with_limit;
         self.world.clear_ghosts();
         self.ref_pos.clear();
         self.carried_history = Some(history);

@@ -8,14 +8,16 @@
 //!    limit "none"): rebound / impact normal speed within 2 %. The contact
 //!    law is exact for the EDEM beta(e) (integrating the damped Hertz ODE
 //!    gives e to 1e-8), so what is left is time discretisation: the contact
-//!    starts between two steps, and velocity Verlet evaluates the damping
-//!    force with the half-step velocity. Both errors are first order in
-//!    dt / t_c; 2 % is what 23 steps per wall impact (the builder's step,
-//!    0.13 Rayleigh time, t_c / 20 of a sphere pair at 1 m/s) must give for
-//!    e >= 0.5 (measured -0.58 % and -0.16 %). At e = 0.1 the lag
-//!    costs about 2.2 / (steps per contact): the builder's step gives -11 %
-//!    (test `restitution_low_e_at_builder_step`, ignored, engine issue), a
-//!    step of t_c / 200 gives -1.2 %, which the main test checks.
+//!    starts between two steps, and velocity Verlet has only the half-step
+//!    velocity when it evaluates the damping force. The engine's normal
+//!    dashpot sees the end-of-step velocity predicted implicitly from the
+//!    contact's own forces (`hertz_mindlin_force_half_step`, issue 7); 2 %
+//!    is what 23 steps per wall impact (the builder's step, 0.13 Rayleigh
+//!    time, t_c / 20 of a sphere pair at 1 m/s) must give for every e
+//!    (measured at the builder's step: e = 0.1 -0.41 %, 0.5 -0.75 %, 0.9
+//!    -0.14 %; before issue 7 the half-step velocity gave -11 % at e = 0.1,
+//!    test `restitution_low_e_at_builder_step`). The main test checks e = 0.1
+//!    at t_c / 200 too.
 //! 2. Sphere on an incline (gravity tilted by theta, mu_s = 1 so it rolls
 //!    without slip) with rolling friction mu_r = 0.1, for both rolling models.
 //!    Geometric subtlety: the engine's contact point is at the lever arm
@@ -29,9 +31,9 @@
 //!    test compares with the lever-exact values within 5 %, and prints the
 //!    5/7 form too. tan theta = 2 mu_r: it starts from rest and accelerates;
 //!    tan theta = mu_r / 2: launched at 0.2 m/s it decelerates at the same
-//!    law and must come to rest (below 1e-6 m/s). EPSD does; constant_torque
-//!    creeps on at 1.3e-4 m/s (`incline_constant_torque_comes_to_rest`,
-//!    ignored, engine issue).
+//!    law and must come to rest (below 1e-6 m/s). Both do (constant_torque
+//!    since issue 7 resolves its torque implicitly per body; before, it crept
+//!    on at 1.3e-4 m/s, test `incline_constant_torque_comes_to_rest`).
 //! 3. Poured packing: 1500 monodisperse spheres (d = 10 mm) rained from a
 //!    random loose gas onto a floor in a box periodic in x and y (no side
 //!    walls), settled; the solid fraction of the slab 3 d above the floor to
@@ -204,18 +206,22 @@ fn restitution_sphere_on_plane() {
     eprintln!("restitution: wall time {:.2} s", t0.elapsed().as_secs_f64());
 }
 
-/// ENGINE ISSUE (ignored until fixed): at the builder's step (dt = 3.58e-5
-/// s = 0.13 T_R, 23 steps per wall impact at 1 m/s) a requested e = 0.1
-/// gives 0.0889 (-11 %). dt = 3.58e-5 / 1.43e-5 / 7.15e-6 / 3.58e-6 /
+/// Issue 7 regression (was ignored as an engine issue of issue 3): at the
+/// builder's step (dt = 3.58e-5 s = 0.13 T_R, 23 steps per wall impact at
+/// 1 m/s) a requested e = 0.1 gave 0.0889 (-11 %). dt = 3.58e-5 / 1.43e-5 / 7.15e-6 / 3.58e-6 /
 /// 1.79e-6 s give -11.2 / -4.5 / -2.4 / -0.93 / -0.51 %: first order in dt
 /// (e = 0.5: -0.6 % at the builder's step). Cause: velocity
 /// Verlet evaluates the viscous normal force with v(n+1/2) = v(n) + dt/2
 /// a(n), not v(n+1); at low e the damping is a large part of the force, so
 /// the lag matters. In a 1-D model of the same scheme (20 steps per
 /// contact) a predicted velocity v(n+1/2) + dt/2 a(n) in the damping term
-/// moves the error from -7.0 % to +0.4 %.
+/// moves the error from -7.0 % to +0.4 %, but it lowers the stable step of
+/// a heavily damped contact (omega dt < 0.54 instead of 0.92 at e -> 0).
+/// Fix (issue 7): the normal dashpot sees v_n(n+1) solved implicitly from
+/// the contact's own forces over the half kick (core
+/// `hertz_mindlin_force_half_step`), never less stable than before;
+/// measured -0.41 % here.
 #[test]
-#[ignore = "engine issue: restitution at e = 0.1 is 11 % low at the builder's step (first-order damping lag)"]
 fn restitution_low_e_at_builder_step() {
     let got = bounce(0.1, None);
     let rel = got.restitution / 0.1 - 1.0;
@@ -400,8 +406,8 @@ fn incline_rolling_friction_epsd() {
 #[test]
 fn incline_rolling_friction_constant_torque() {
     let off = incline_case("constant_torque");
-    // The spin does stop falling (from 0.2 m/s to the creep speed of the
-    // ignored test below), which is all this test asserts.
+    // The speed falls from 0.2 m/s to (nearly) nothing; the exact rest is
+    // the issue 7 regression test below.
     let v_end = off.samples.last().unwrap().1;
     assert!(
         v_end.abs() < 1e-3 * 0.2,
@@ -409,16 +415,19 @@ fn incline_rolling_friction_constant_torque() {
     );
 }
 
-/// ENGINE ISSUE (ignored until fixed): with constant_torque the sphere does
-/// not come to rest on a slope with tan theta = mu_r / 2; after the
+/// Issue 7 regression (was ignored as an engine issue of issue 3): with
+/// constant_torque the sphere did not come to rest on a slope with tan theta = mu_r / 2; after the
 /// deceleration it creeps on for ever at 1.32e-4 m/s. The CDT torque is
 /// bounded by the stop torque I |w| / dt, which below the full mu_r F_n a
 /// acts as a viscous torque: the steady state balances the friction-force
 /// torque m g sin(theta) a with 0.4 m R^2 w / dt, i.e. a creep speed
 /// v = g sin(theta) dt a^2 / (0.4 R^2) (= 1.32e-4 m/s at dt = 1.08e-4 s),
 /// first order in dt but never zero. EPSD (a spring) holds the sphere at rest.
+/// Fix (issue 7): the torque is resolved per body after every other torque
+/// of the step is known, implicitly (core `cdt_rolling_torque_implicit`):
+/// when the spin the other torques would give by the next half step can be
+/// stopped within mu_r F_n a, it is; the sphere now stops (speed ~1e-19 m/s).
 #[test]
-#[ignore = "engine issue: constant_torque rolling creeps at g sin(theta) dt / 0.4 instead of stopping"]
 fn incline_constant_torque_comes_to_rest() {
     let off = roll("constant_torque", 0.1, 0.05, 0.2, 1.5);
     let v_end = off.samples.last().unwrap().1;

@@ -147,6 +147,54 @@ pub fn hertz_mindlin_force(
     spring: &mut Vec3,
     dt: f64,
 ) -> ContactForce {
+    hertz_mindlin_force_with_lead(params, kin, spring, dt, 0.0)
+}
+
+/// Hertz-Mindlin (no slip) force for a leapfrog / velocity-Verlet caller
+/// whose `kin.relative_velocity` is the half-step velocity `v(n+1/2)` [m/s]
+/// while the positions (and so the overlap) are those of step `n+1`.
+///
+/// Fed to the dashpot, the half-step velocity lags the force by `dt/2`,
+/// which makes the restitution obtained first-order low in `dt/t_c`
+/// (-11 % for a requested 0.1 at 23 steps per impact). Here the normal
+/// dashpot sees instead the end-of-step normal velocity of this contact's
+/// own two-body motion, with the dashpot taken implicitly (backward Euler
+/// over the half kick `h = dt/2`):
+///
+/// `v_n(n+1) = v_n(n+1/2) - h/m* (F_el + c_n v_n(n+1))`, i.e.
+/// `v_n(n+1) = (v_n(n+1/2) - h F_el/m*) / (1 + h c_n/m*)`,
+///
+/// and `F_n = F_el + c_n v_n(n+1)`. Other contacts of the two bodies are
+/// left out of the prediction. The scheme is the explicit one with the
+/// elastic force scaled by `1 - h c'/m*` and the damping coefficient
+/// reduced to `c' = c_n/(1 + h c_n/m*)`: neither can exceed its explicit
+/// value, so it is never less stable, and heavy damping (e -> 0) cannot
+/// make it unstable. In a 1-D Hertz impact at 20 steps per contact the
+/// restitution error falls from -11.6 % to -0.1 % (e = 0.1) and from
+/// -97 % to -4.5 % (e = 1e-4). The tangential spring and its dashpot keep
+/// the half-step velocity (the spring increment must be `v_t dt` with the
+/// velocity of the step). Same conventions and result as
+/// [`hertz_mindlin_force`].
+#[inline]
+pub fn hertz_mindlin_force_half_step(
+    params: &HertzMindlinParams,
+    kin: &ContactKinematics,
+    spring: &mut Vec3,
+    dt: f64,
+) -> ContactForce {
+    hertz_mindlin_force_with_lead(params, kin, spring, dt, 0.5 * dt)
+}
+
+/// Both forms: `lead` [s] is the time over which the normal dashpot
+/// velocity is predicted (0: the velocity as given).
+#[inline]
+fn hertz_mindlin_force_with_lead(
+    params: &HertzMindlinParams,
+    kin: &ContactKinematics,
+    spring: &mut Vec3,
+    dt: f64,
+    lead: f64,
+) -> ContactForce {
     if kin.overlap <= 0.0 {
         *spring = Vec3::zeros();
         return ContactForce {
@@ -164,7 +212,13 @@ pub fn hertz_mindlin_force(
     let f_elastic = 4.0 / 3.0 * params.e_star * root * kin.overlap;
     let v_n = kin.relative_velocity.dot(n);
     let c_n = hertz_damping_coefficient(params.beta, s_n, kin.m_eff);
-    let mut f_n = f_elastic + c_n * v_n;
+    let v_damp = if lead > 0.0 {
+        let k = lead / kin.m_eff;
+        (v_n - k * f_elastic) / (1.0 + k * c_n)
+    } else {
+        v_n
+    };
+    let mut f_n = f_elastic + c_n * v_damp;
     if params.limit == NormalForceLimit::NonAttractive && f_n < 0.0 {
         f_n = 0.0;
     }

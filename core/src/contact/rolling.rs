@@ -1,6 +1,7 @@
 //! Rolling resistance of a contact.
 //!
-//! Owns: the EDEM standard constant directional torque (CDT) model and the
+//! Owns: the EDEM standard constant directional torque (CDT) model (per
+//! contact, and resolved implicitly per body) and the
 //! elastic-plastic spring-dashpot (EPSD, "type C") model of Ai et al. (2011).
 //! Must not: store history; the EPSD spring torque is caller-owned.
 
@@ -31,6 +32,47 @@ pub fn cdt_rolling_torque(
     }
     let magnitude = (mu_r * normal_force * lever_arm).min(stop_torque.max(0.0));
     angular_velocity * (-magnitude / libm::sqrt(w2))
+}
+
+/// Constant directional torque resolved implicitly over one step, for a
+/// whole body [N m]: the EDEM law `tau = -M w/|w|`, `M = sum mu_r F_n R_i`
+/// over the body's contacts (`limit` [N m]), taken at the end of the step
+/// (backward Euler on the set-valued law, as Moreau-Jean time stepping
+/// treats Coulomb friction): with `L* = L + dt T_other` the angular momentum
+/// [kg m^2/s] the body would reach by the next half step without rolling
+/// resistance, and `w*` [rad/s] the angular velocity it gives,
+/// - `|L*| <= M dt`: the resistance holds the body: `tau = -L*/dt`
+///   (the spin is zero after the step, and stays zero while the other
+///   torques stay below `M`: static rolling resistance);
+/// - otherwise `tau = -M w*/|w*|`, the full torque against the spin.
+///
+/// `|tau| <= M` always, and the torque never reverses the spin. Explicit
+/// CDT (direction of the current spin) chatters at `w = 0`; bounded by the
+/// torque that stops the spin alone (`I |w| / dt`) it turns into a viscous
+/// torque and a body on a slope below `mu_r` creeps at `T dt / I` instead
+/// of stopping. For a sphere `L* = I w*`. Zero for `limit <= 0`.
+/// Source: EDEM manual "Rolling friction"; Ai et al. 2011, model A;
+/// Jean, Comput. Methods Appl. Mech. Engrg. 177 (1999) 235.
+#[inline]
+pub fn cdt_rolling_torque_implicit(
+    limit: f64,
+    trial_momentum: &Vec3,
+    trial_spin: &Vec3,
+    dt: f64,
+) -> Vec3 {
+    if limit.is_nan() || limit <= 0.0 || dt.is_nan() || dt <= 0.0 {
+        return Vec3::zeros();
+    }
+    let l2 = trial_momentum.norm_squared();
+    let cap = limit * dt;
+    if l2 <= cap * cap {
+        return -trial_momentum / dt;
+    }
+    let w2 = trial_spin.norm_squared();
+    if w2 == 0.0 {
+        return Vec3::zeros();
+    }
+    trial_spin * (-limit / libm::sqrt(w2))
 }
 
 /// Rolling stiffness of the EPSD model, `k_r = 2.25 k_n mu_r^2 R*^2` [N m / rad],
