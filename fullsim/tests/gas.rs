@@ -1,0 +1,485 @@
+//! Verification of the gas solver and its coupling (issue 5): the gas alone
+//! against plane Poiseuille flow, a fixed bed against the force balance and
+//! Ergun, the porosity mapping's volume conservation, and scene errors.
+//!
+//! Every number compared is analytic or a published correlation
+//! (physics.md §4-5), at the stated tolerance.
+
+use hoogoven_core::contact::NormalForceLimit;
+use hoogoven_core::drag::ergun_pressure_gradient;
+use hoogoven_fullsim::Vec3;
+use hoogoven_fullsim::gas::porosity::{build_stencils, porosity, solid_volume};
+use hoogoven_fullsim::gas::{FaceKind, GasGrid, GasParams, GasSolver, build_gas};
+use hoogoven_fullsim::materials::{Interaction, Material, MaterialTable};
+use hoogoven_fullsim::particles::{MaterialId, NO_BODY, SphereInit};
+use hoogoven_fullsim::scene::parse_scene;
+use hoogoven_fullsim::walls::WallSet;
+use hoogoven_fullsim::world::World;
+
+/// Plane Poiseuille flow between no-slip walls at x = 0 and x = H, driven
+/// by a uniform inlet at the bottom, outlet at the top; far from the inlet
+/// the profile is `w(x) = 6 U (x/H)(1 - x/H)` and `dp/dz = -12 mu U / H^2`.
+#[test]
+fn gas_alone_matches_plane_poiseuille() {
+    let (h, l, nx, nz) = (0.1, 1.0, 16usize, 40usize);
+    let (rho, mu, u_in) = (1.0, 0.01, 0.1); // Re = rho U H / mu = 1
+    let grid = GasGrid::new(
+        [nx, 1, nz],
+        [0.0, 0.0, 0.0],
+        [h, 0.01, l],
+        [false, true, false],
+        (2, true),
+        &|_| true,
+        &|c| if c[2] < 1e-12 { Some(0) } else { None },
+    );
+    let params = GasParams {
+        density: rho,
+        viscosity: mu,
+        gravity: [0.0; 3],
+        relax_velocity: 0.8,
+        relax_pressure: 1.0,
+        no_slip: true,
+        sweeps: 4,
+    };
+    let mut s = GasSolver::new(grid, params, 1);
+    s.inlet_velocity[0] = u_in;
+    s.begin_step();
+    let mut res = 1.0;
+    let mut it = 0;
+    while it < 5000 && res > 1e-10 {
+        res = s.outer_iteration(f64::INFINITY);
+        it += 1;
+    }
+    assert!(res < 1e-8, "not converged: residual {res:e} after {it}");
+    // Mass: what enters leaves.
+    assert!((s.inflow() - s.outflow()).abs() < 1e-8 * s.inflow());
+    let g = s.grid.clone();
+    let k = (0.7 * nz as f64) as usize;
+    let mut max_err: f64 = 0.0;
+    for i in 0..nx {
+        let c = g.cell([i, 0, k]);
+        let w = s.cell_velocity(c)[2];
+        let x = (i as f64 + 0.5) / nx as f64;
+        let exact = 6.0 * u_in * x * (1.0 - x);
+        max_err = max_err.max((w - exact).abs());
+    }
+    let peak = 1.5 * u_in;
+    eprintln!("poiseuille: {it} iterations, residual {res:e}, max profile error {max_err:e} m/s");
+    assert!(
+        max_err < 0.01 * peak,
+        "profile error {max_err:e} m/s is more than 1 % of the peak {peak}"
+    );
+    // Developed pressure gradient between z = 0.5 L and 0.9 L.
+    let (k1, k2) = (nz / 2, (0.9 * nz as f64) as usize);
+    let mean_p = |k: usize| (0..nx).map(|i| s.state.p[g.cell([i, 0, k])]).sum::<f64>() / nx as f64;
+    let dpdz = (mean_p(k2) - mean_p(k1)) / ((k2 - k1) as f64 * g.h[2]);
+    let exact = -12.0 * mu * u_in / (h * h);
+    eprintln!("poiseuille: dp/dz {dpdz} Pa/m, exact {exact} Pa/m");
+    assert!(
+        (dpdz - exact).abs() < 0.01 * exact.abs(),
+        "dp/dz {dpdz} Pa/m against {exact} Pa/m"
+    );
+}
+
+fn one_material(density: f64) -> MaterialTable {
+    MaterialTable::new(
+        vec![Material {
+            name: "glass".into(),
+            density,
+            shear_modulus: 1e7,
+            poisson: 0.25,
+        }],
+        NormalForceLimit::None,
+        |_, _| Interaction {
+            restitution: 0.5,
+            static_friction: 0.5,
+            rolling_friction: 0.0,
+        },
+    )
+}
+
+fn sphere(pos: Vec3, d: f64, rho: f64) -> SphereInit {
+    SphereInit {
+        pos,
+        vel: Vec3::zeros(),
+        omega: Vec3::zeros(),
+        radius: 0.5 * d,
+        mass: rho * std::f64::consts::FRAC_PI_6 * d * d * d,
+        material: MaterialId(0),
+        body: NO_BODY,
+        tag: 0,
+    }
+}
+
+const FIXED_BED: &str = r#"
+[scene]
+name = "fixed-bed"
+[run]
+steps = 1
+dt = 1e-5
+[[materials]]
+name = "glass"
+density = 2500
+shear_modulus = 1e7
+poisson = 0.25
+[[interactions]]
+between = ["*", "*"]
+restitution = 0.5
+static_friction = 0.5
+[[templates]]
+name = "s"
+material = "glass"
+diameter = 0.01
+[periodic]
+x = [0.0, 0.09]
+y = [0.0, 0.09]
+[gas]
+cells = [3, 3, 12]
+min = [0.0, 0.0, 0.0]
+max = [0.09, 0.09, 0.36]
+density = 1.2
+viscosity = 1.8e-5
+gravity = false
+max_iterations = 4000
+tolerance = 1e-11
+relax_velocity = 0.8
+relax_pressure = 1.0
+[[gas.inlets]]
+name = "distributor"
+min = [0.0, 0.0, -0.001]
+max = [0.09, 0.09, 0.001]
+velocity = 1.0
+"#;
+
+/// A face-centred cubic bed of 10 mm spheres (lattice 15 mm, porosity
+/// 0.3794 in the cells it fills completely) between z = 0.09 and 0.27 m in
+/// a box periodic in x and y: the pressure drop over the bed equals the
+/// summed drag per unit area (force balance, to the solver's tolerance),
+/// and the gradient inside it is within 20 % of Ergun at the bed's own
+/// porosity over superficial velocities of 0.05 to 2 m/s (physics.md §5).
+#[test]
+fn fixed_bed_force_balance_and_ergun() {
+    let spec = parse_scene(FIXED_BED, "fixed-bed.toml").unwrap();
+    let d = 0.01;
+    let a = 0.015;
+    let mut world = World::new(
+        one_material(2500.0),
+        WallSet::default(),
+        Vec3::new(0.0, 0.0, -9.81),
+        0.5 * d,
+    );
+    world.set_periodic();
+    let basis = [
+        [0.0, 0.0, 0.0],
+        [0.5, 0.5, 0.0],
+        [0.5, 0.0, 0.5],
+        [0.0, 0.5, 0.5],
+    ];
+    for iz in 0..12 {
+        for iy in 0..6 {
+            for ix in 0..6 {
+                for b in basis {
+                    let p = Vec3::new(
+                        (ix as f64 + b[0] + 0.25) * a,
+                        (iy as f64 + b[1] + 0.25) * a,
+                        0.09 + (iz as f64 + b[2] + 0.25) * a,
+                    );
+                    world.add_sphere(sphere(p, d, 2500.0));
+                }
+            }
+        }
+    }
+    let eps_lattice = 1.0 - 4.0 * std::f64::consts::FRAC_PI_6 * d * d * d / (a * a * a);
+    let area = 0.09 * 0.09;
+    for u in [0.05, 0.3, 1.0, 2.0] {
+        let mut g = build_gas(
+            spec.gas.as_ref().unwrap(),
+            &spec,
+            "fixed-bed.toml",
+            &world,
+            1e-5,
+        )
+        .unwrap();
+        g.inlets[0].velocity = u;
+        g.dt_gas = f64::INFINITY;
+        g.gas_step(&world, 0.0, false).unwrap();
+        let s = &g.solver;
+        assert!(
+            s.last_residual < 1e-9,
+            "U = {u}: residual {:e}",
+            s.last_residual
+        );
+        let grid = &s.grid;
+        let row_p = |k: usize| {
+            let mut sum = 0.0;
+            for j in 0..3 {
+                for i in 0..3 {
+                    sum += s.state.p[grid.cell([i, j, k])];
+                }
+            }
+            sum / 9.0
+        };
+        // Interior rows see the lattice porosity exactly.
+        let eps_in = s.state.eps[grid.cell([1, 1, 6])];
+        assert!(
+            (eps_in - eps_lattice).abs() < 1e-12,
+            "eps {eps_in} vs {eps_lattice}"
+        );
+        // Force balance: rows 0 and 11 lie outside every sphere's stencil.
+        let dp = row_p(0) - row_p(11);
+        let drag = g.last_drag.z;
+        assert!(
+            (dp * area - drag).abs() < 1e-6 * drag,
+            "U = {u}: dp A = {} N, summed drag = {drag} N",
+            dp * area
+        );
+        // Gradient in the interior rows 4..=7 (z = 0.135..0.225 m).
+        let grad = (row_p(4) - row_p(7)) / (3.0 * grid.h[2]);
+        let ergun = ergun_pressure_gradient(1.2, 1.8e-5, eps_in, d, 1.0, u);
+        eprintln!(
+            "fixed bed U = {u}: eps {eps_in:.4}, dp A {:.6e} N, drag {drag:.6e} N, dp/L {grad:.3} Pa/m, Ergun {ergun:.3} Pa/m, ratio {:.3}, {} iterations",
+            dp * area,
+            grad / ergun,
+            g.total_iterations
+        );
+        assert!(
+            (grad / ergun - 1.0).abs() < 0.2,
+            "U = {u}: dp/L = {grad} Pa/m, Ergun {ergun} Pa/m"
+        );
+    }
+}
+
+/// The mapping conserves the solid volume (to 1e-9 relative) for spheres
+/// near masked cells, across a periodic boundary and in the box corners.
+#[test]
+fn porosity_mapping_conserves_volume() {
+    // A slot narrowing with height: cells beyond |x| < 0.3 - 0.05 z masked.
+    let half = |z: f64| 0.3 - 0.05 * z;
+    let grid = GasGrid::new(
+        [12, 2, 20],
+        [-0.3, 0.0, 0.0],
+        [0.3, 0.06, 2.0],
+        [false, true, false],
+        (2, true),
+        &|c| c[0].abs() < half(c[2]),
+        &|_| None,
+    );
+    let mut pos = Vec::new();
+    let mut vol = Vec::new();
+    let mut seed: u64 = 12345;
+    let mut rnd = || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for _ in 0..2000 {
+        let z = 2.0 * rnd();
+        let x = (2.0 * rnd() - 1.0) * half(z);
+        // Some outside the periodic range: they wrap.
+        let y = -0.03 + 0.12 * rnd();
+        let r = 0.005 + 0.01 * rnd();
+        pos.push(Vec3::new(x, y, z));
+        vol.push(4.0 / 3.0 * std::f64::consts::PI * r * r * r);
+    }
+    let mut st = Default::default();
+    build_stencils(&grid, &pos, &vol, &mut st);
+    assert_eq!(st.unmapped, 0);
+    let mut solid = Vec::new();
+    solid_volume(&grid, &st, &vol, &mut solid);
+    let total: f64 = vol.iter().sum();
+    let mapped: f64 = solid.iter().sum();
+    assert!(
+        (mapped - total).abs() < 1e-9 * total,
+        "mapped {mapped} m^3 vs {total} m^3"
+    );
+    for (c, &v) in solid.iter().enumerate() {
+        if !grid.fluid[c] {
+            assert_eq!(v, 0.0, "masked cell {c} got solid volume");
+        }
+    }
+    let mut eps = Vec::new();
+    let clamped = porosity(&grid, &solid, 0.2, &mut eps);
+    assert!(eps.iter().all(|&e| (0.2..=1.0).contains(&e)));
+    let _ = clamped;
+    // Faces between fluid and masked cells are walls; the top is the outlet.
+    assert!(grid.faces[0].kind.contains(&FaceKind::Wall));
+    assert!(grid.faces[2].kind.contains(&FaceKind::Outlet));
+}
+
+/// A bad gas section is an error naming the field, never a panic.
+#[test]
+fn gas_scene_errors_name_the_field() {
+    let spec_text = FIXED_BED.replace("velocity = 1.0", "velocity = 1.0\nmass_flow = 2.0");
+    let spec = parse_scene(&spec_text, "bad.toml").unwrap();
+    let world = World::new(
+        one_material(2500.0),
+        WallSet::default(),
+        Vec3::zeros(),
+        0.005,
+    );
+    let e = build_gas(spec.gas.as_ref().unwrap(), &spec, "bad.toml", &world, 1e-5)
+        .err()
+        .unwrap();
+    assert_eq!(e.field(), Some("gas.inlets[0].velocity/mass_flow"));
+    let spec_text = FIXED_BED.replace("max = [0.09, 0.09, 0.36]", "max = [0.08, 0.09, 0.36]");
+    let spec = parse_scene(&spec_text, "bad.toml").unwrap();
+    let e = build_gas(spec.gas.as_ref().unwrap(), &spec, "bad.toml", &world, 1e-5)
+        .err()
+        .unwrap();
+    assert_eq!(e.field(), Some("gas.min/max"));
+    let spec_text = FIXED_BED.replace("cells = [3, 3, 12]", "cells = [3, 3, 12]\nspecies = \"Ar\"");
+    let spec = parse_scene(&spec_text, "bad.toml").unwrap();
+    let e = build_gas(spec.gas.as_ref().unwrap(), &spec, "bad.toml", &world, 1e-5)
+        .err()
+        .unwrap();
+    assert_eq!(e.field(), Some("gas.species"));
+}
+
+const FLUID_BED: &str = r#"
+[scene]
+name = "fluidised-bed"
+seed = 5
+[run]
+end_time = 0.9
+dt_fraction = 0.2
+threads = 1
+[contact]
+rolling = "none"
+[[materials]]
+name = "bead"
+density = 1000
+shear_modulus = 1e6
+poisson = 0.25
+[[interactions]]
+between = ["*", "*"]
+restitution = 0.5
+static_friction = 0.3
+[[templates]]
+name = "bead"
+material = "bead"
+diameter = 0.005
+[[walls]]
+name = "distributor"
+kind = "plane"
+material = "bead"
+point = [0, 0, 0]
+normal = [0, 0, 1]
+[periodic]
+x = [0.0, 0.04]
+y = [0.0, 0.04]
+[[insert]]
+template = "bead"
+method = "lattice"
+count = 600
+min = [0.0, 0.0, 0.0]
+max = [0.04, 0.04, 0.15]
+[gas]
+cells = [2, 2, 10]
+min = [0.0, 0.0, 0.0]
+max = [0.04, 0.04, 0.2]
+density = 1.2
+viscosity = 1.8e-5
+every = 20
+start = 0.3
+ramp = 0.1
+[[gas.inlets]]
+name = "distributor"
+min = [0.0, 0.0, -0.001]
+max = [0.04, 0.04, 0.001]
+velocity = U_IN
+"#;
+
+/// Ergun's minimum fluidisation velocity [m/s]: the superficial velocity at
+/// which the Ergun gradient equals the bed's buoyant weight per volume,
+/// `(1 - eps)(rho_p - rho_g) g`, found by bisection (Ergun is increasing).
+fn ergun_umf(rho_g: f64, mu: f64, eps: f64, d: f64, rho_p: f64) -> f64 {
+    let target = (1.0 - eps) * (rho_p - rho_g) * 9.81;
+    let (mut lo, mut hi) = (0.0, 100.0);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if ergun_pressure_gradient(rho_g, mu, eps, d, 1.0, mid) < target {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// Runs the bead bed with inlet velocity `u` [m/s]; returns the settled
+/// porosity, the mean ratio of summed drag to bed weight over 0.6-0.9 s, and
+/// the mean centre height before the gas and at the end [m].
+fn fluidise(u: Option<f64>, eps_known: Option<f64>) -> (f64, f64, f64, f64) {
+    use hoogoven_fullsim::scene::build_scene;
+    let text = FLUID_BED.replace("U_IN", &format!("{}", u.unwrap_or(0.0)));
+    let spec = parse_scene(&text, "fluid.toml").unwrap();
+    let mut b = build_scene(spec, "fluid.toml", std::path::Path::new("."), Some(1)).unwrap();
+    let dt = b.derived.dt;
+    let settle = (0.3 / dt).round() as u64;
+    b.sim.run_steps(settle).unwrap();
+    let p = &b.sim.world.particles;
+    let n = p.owned();
+    let mean_z = |p: &hoogoven_fullsim::particles::ParticleSet| {
+        (0..n).map(|i| p.pos[i].z).sum::<f64>() / n as f64
+    };
+    let z0 = mean_z(p);
+    let band: f64 = (0..n)
+        .filter(|&i| p.pos[i].z > 0.01 && p.pos[i].z < 0.03)
+        .map(|i| std::f64::consts::FRAC_PI_6 * (2.0 * p.radius[i]).powi(3))
+        .sum();
+    let eps = eps_known.unwrap_or(1.0 - band / (0.04 * 0.04 * 0.02));
+    let weight: f64 = (0..n).map(|i| p.mass[i] * 9.81).sum();
+    if u.is_none() {
+        return (eps, 0.0, z0, z0);
+    }
+    let gas = b
+        .sim
+        .effect_names()
+        .iter()
+        .position(|&e| e == "gas")
+        .unwrap();
+    b.sim.run_steps((0.3 / dt).round() as u64).unwrap();
+    let (mut sum, mut k) = (0.0, 0.0);
+    let chunk = 20;
+    let end = (0.9 / dt).round() as u64;
+    while b.sim.clock.step + chunk <= end {
+        b.sim.run_steps(chunk).unwrap();
+        let r = b.sim.effects()[gas].report();
+        sum += r["drag_on_particles_n"][2].as_f64().unwrap() / weight;
+        k += 1.0;
+    }
+    let z1 = mean_z(&b.sim.world.particles);
+    (eps, sum / k, z0, z1)
+}
+
+/// A bed of 5 mm beads (1000 kg/m^3) on a distributor in a periodic column
+/// fluidises near Ergun's minimum fluidisation velocity at its own
+/// porosity: at 0.75 U_mf the drag carries part of the weight (Ergun:
+/// about 0.58) and the bed stays put; at 1.3 U_mf the drag carries the
+/// weight (within 10 %) and the bed expands.
+#[test]
+fn bed_fluidises_near_ergun_minimum_fluidisation() {
+    let (eps, _, _, _) = fluidise(None, None);
+    assert!((0.33..0.5).contains(&eps), "settled porosity {eps}");
+    let umf = ergun_umf(1.2, 1.8e-5, eps, 0.005, 1000.0);
+    let (_, low, z0l, z1l) = fluidise(Some(0.75 * umf), Some(eps));
+    let (_, high, z0h, z1h) = fluidise(Some(1.3 * umf), Some(eps));
+    eprintln!(
+        "fluidisation: eps {eps:.3}, U_mf {umf:.3} m/s; 0.75 U_mf: drag/weight {low:.3}, mean z {z0l:.4} -> {z1l:.4}; 1.3 U_mf: {high:.3}, {z0h:.4} -> {z1h:.4}"
+    );
+    let frac_low = {
+        let e = |uu: f64| ergun_pressure_gradient(1.2, 1.8e-5, eps, 0.005, 1.0, uu);
+        e(0.75 * umf) / e(umf)
+    };
+    assert!(
+        (low - frac_low).abs() < 0.2 && low < 0.85,
+        "below U_mf the drag carries {low} of the weight (Ergun: {frac_low})"
+    );
+    assert!(z1l < 1.02 * z0l, "the fixed bed moved: {z0l} -> {z1l}");
+    assert!((high - 1.0).abs() < 0.1, "above U_mf drag/weight = {high}");
+    assert!(
+        z1h > 1.05 * z0h,
+        "the fluidised bed did not expand: {z0h} -> {z1h}"
+    );
+}
