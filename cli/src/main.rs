@@ -39,9 +39,10 @@ struct Cli {
 enum Command {
     /// Run a scene to its end, writing series.csv, particles/*.vtp (+ .pvd
     /// for ParaView), checkpoint.bin and summary.json into --out. Without a
-    /// scene, runs the embedded demo (layers settling in a furnace slot).
+    /// scene, runs the embedded reduced furnace scene (full-diameter slot with
+    /// raceways, charging and observables) and draws its pictures.
     Run {
-        /// Scene file (TOML); omit for the embedded demo scene.
+        /// Scene file (TOML); omit for the embedded reduced furnace scene.
         scene: Option<PathBuf>,
         /// Output folder (created if missing).
         #[arg(long, default_value = "out")]

@@ -15,10 +15,7 @@ use hoogoven_fullsim::render::{
 use hoogoven_fullsim::walls::WallSet;
 use std::path::{Path, PathBuf};
 
-/// The embedded demo scene (what `hoogoven run` runs without a scene).
-const DEMO_SCENE: &str = include_str!("../../scenes/demo-slot.toml");
-/// How `summary.json` names the embedded demo scene.
-const DEMO_SCENE_FILE: &str = "(embedded demo-slot.toml)";
+use crate::run::{DEFAULT_SCENE as DEMO_SCENE, DEFAULT_SCENE_FILE as DEMO_SCENE_FILE};
 
 /// Draw PNG pictures of the saved frames of a run: slices of the bed
 /// coloured by layer tag, material or any value of the frames, with a

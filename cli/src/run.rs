@@ -6,8 +6,12 @@ use hoogoven_fullsim::scene::{build_scene, parse_scene, scene_hash};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 
-/// The default scene, embedded so `hoogoven run` works without any file.
-pub const DEFAULT_SCENE: &str = include_str!("../../scenes/demo-slot.toml");
+/// The default scene, embedded so `hoogoven run` works without any file: the
+/// reduced full-diameter slot of the reference study's geometry study (its
+/// preferred furnace approximation), with raceways, charging and observables.
+pub const DEFAULT_SCENE: &str = include_str!("../../scenes/reduced/geometry-c-full-slot.toml");
+/// How `summary.json` names the embedded scene.
+pub const DEFAULT_SCENE_FILE: &str = "(embedded reduced/geometry-c-full-slot.toml)";
 
 pub fn run(
     scene: Option<&Path>,
@@ -25,7 +29,7 @@ pub fn run(
         ),
         None => (
             DEFAULT_SCENE.to_string(),
-            "(embedded demo-slot.toml)".to_string(),
+            DEFAULT_SCENE_FILE.to_string(),
             PathBuf::from("."),
         ),
     };
@@ -74,12 +78,13 @@ pub fn run(
     };
     let report = run_scene(built, &info, &opts, &mut on_progress).map_err(|e| e.to_string())?;
     bar.finish_and_clear();
-    // The last frame as a picture, coloured by layer tag.
-    let pictures = crate::render::RenderArgs {
+    // Pictures: the sequence of frames coloured by layer tag, and the last
+    // frame by residence time, compressive force and speed.
+    let picture = |colour: &str, last: bool| crate::render::RenderArgs {
         out: out.to_path_buf(),
-        colour_by: "tag".into(),
+        colour_by: colour.into(),
         every: 1,
-        last: true,
+        last,
         width: 1200,
         plane: "xz".into(),
         slab: None,
@@ -87,8 +92,28 @@ pub fn run(
         scene: scene.map(Path::to_path_buf),
         no_walls: false,
     };
-    if let Err(e) = crate::render::run(&pictures) {
-        eprintln!("warning: no picture drawn: {e}");
+    let mut drawn = Vec::new();
+    for (colour, last) in [
+        ("tag", false),
+        ("residence_time", true),
+        ("compressive_force", true),
+        ("speed", true),
+    ] {
+        match crate::render::run(&picture(colour, last)) {
+            Ok(()) => drawn.push(colour),
+            // Residence time and force exist only with [observe].
+            Err(e) if colour == "tag" || colour == "speed" => {
+                eprintln!("warning: no {colour} picture drawn: {e}")
+            }
+            Err(_) => {}
+        }
+    }
+    if !drawn.is_empty() {
+        eprintln!(
+            "pictures ({}) in {}",
+            drawn.join(", "),
+            out.join("pictures").display()
+        );
     }
     let s = &report.summary;
     eprintln!(

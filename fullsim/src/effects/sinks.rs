@@ -59,6 +59,8 @@ pub struct Sink {
     /// Volumetric removal rate [m^3/s]; `None` removes everything inside.
     pub rate: Option<f64>,
     pub reason: RemovalReason,
+    /// Acts from this time on [s].
+    pub start: f64,
 }
 
 /// All sinks of a scene, checked every `every` steps.
@@ -106,6 +108,9 @@ impl Effect for SinkEffect {
         // the particles nearest the bottom of its region, deterministically.
         let mut taken = vec![false; p.owned()];
         for (s, sink) in self.sinks.iter().enumerate() {
+            if ctx.clock.time < sink.start {
+                continue;
+            }
             let mut cands: Vec<(f64, u64, u32, f64)> = Vec::new();
             for i in 0..p.owned() {
                 if taken[i]

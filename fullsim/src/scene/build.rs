@@ -687,32 +687,55 @@ fn wall_shapes(
                     "a profile needs at least 2 points [[r, z], ...]",
                 ));
             }
-            for (k, p) in w.points.iter().enumerate() {
-                if !(p[0].is_finite() && p[1].is_finite() && p[0] > 0.0) {
-                    return Err(ctx.err(
-                        format!("walls[{i}].points[{k}]"),
-                        format!("{p:?}"),
-                        "radius must be > 0 and both finite [m]",
-                    ));
-                }
-                if k > 0 && w.points[k - 1] == *p {
-                    return Err(ctx.err(
-                        format!("walls[{i}].points[{k}]"),
-                        format!("{p:?}"),
-                        "repeats the previous point",
-                    ));
+            if !w.points_left.is_empty() && mode != "slot" {
+                return Err(ctx.err(
+                    f("points_left"),
+                    format!("{} point(s)", w.points_left.len()),
+                    "only a profile in mode \"slot\" has a separate left side",
+                ));
+            }
+            if !w.points_left.is_empty() && w.points_left.len() < 2 {
+                return Err(ctx.err(
+                    f("points_left"),
+                    format!("{} point(s)", w.points_left.len()),
+                    "a profile side needs at least 2 points [[half_width, z], ...]",
+                ));
+            }
+            for (field, pts) in [("points", &w.points), ("points_left", &w.points_left)] {
+                for (k, p) in pts.iter().enumerate() {
+                    if !(p[0].is_finite() && p[1].is_finite() && p[0] > 0.0) {
+                        return Err(ctx.err(
+                            format!("walls[{i}].{field}[{k}]"),
+                            format!("{p:?}"),
+                            "radius must be > 0 and both finite [m]",
+                        ));
+                    }
+                    if k > 0 && pts[k - 1] == *p {
+                        return Err(ctx.err(
+                            format!("walls[{i}].{field}[{k}]"),
+                            format!("{p:?}"),
+                            "repeats the previous point",
+                        ));
+                    }
                 }
             }
-            let segs: Vec<ProfileSegment> = w
-                .points
-                .windows(2)
-                .map(|s| ProfileSegment {
-                    r0: s[0][0],
-                    z0: s[0][1],
-                    r1: s[1][0],
-                    z1: s[1][1],
-                })
-                .collect();
+            let to_segs = |pts: &[[f64; 2]]| -> Vec<ProfileSegment> {
+                pts.windows(2)
+                    .map(|s| ProfileSegment {
+                        r0: s[0][0],
+                        z0: s[0][1],
+                        r1: s[1][0],
+                        z1: s[1][1],
+                    })
+                    .collect()
+            };
+            let segs = to_segs(&w.points);
+            let left_points = if w.points_left.is_empty() {
+                w.points.clone()
+            } else {
+                w.points_left.clone()
+            };
+            let left_segs = to_segs(&left_points);
             let side_material = |what: &str| -> Result<MaterialId, SceneError> {
                 let name = w
                     .side_material
@@ -723,13 +746,20 @@ fn wall_shapes(
             walls.containers.push(match mode.as_str() {
                 "half_slot" => Container::HalfSlot(w.points.clone()),
                 "revolution" | "pie_slice" => Container::Revolution(w.points.clone()),
-                _ => Container::Slot(w.points.clone()),
+                _ => Container::Slot {
+                    right: w.points.clone(),
+                    left: left_points.clone(),
+                },
             });
             match mode.as_str() {
                 "revolution" => shapes.extend(segs.iter().map(|s| WallShape::Revolution(*s))),
                 "slot" => {
                     shapes.extend(segs.iter().map(|s| WallShape::Slot(*s, SlotSide::Right)));
-                    shapes.extend(segs.iter().map(|s| WallShape::Slot(*s, SlotSide::Left)));
+                    shapes.extend(
+                        left_segs
+                            .iter()
+                            .map(|s| WallShape::Slot(*s, SlotSide::Left)),
+                    );
                 }
                 "half_slot" => {
                     shapes.extend(segs.iter().map(|s| WallShape::Slot(*s, SlotSide::Right)));
@@ -1233,12 +1263,16 @@ fn build_sinks(ctx: &Ctx, spec: &SceneFile, dt: f64) -> Result<SinkEffect, Scene
         };
         let e = ctx.positive(&f("every"), k.every, "s")?;
         every = every.min(((e / dt).round() as u64).max(1));
+        if !(k.start.is_finite() && k.start >= 0.0) {
+            return Err(ctx.err(f("start"), k.start, "must be a time >= 0 [s]"));
+        }
         sinks.push(Sink {
             name: k.name.clone(),
             region,
             materials,
             rate,
             reason,
+            start: k.start,
         });
     }
     Ok(SinkEffect::new(sinks, every))

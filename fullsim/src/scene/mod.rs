@@ -215,6 +215,9 @@ pub struct SinkSpec {
     /// Check interval [s].
     #[serde(default = "default_sink_every")]
     pub every: f64,
+    /// The sink acts from this time on (e.g. outlets opened after a fill) [s].
+    #[serde(default)]
+    pub start: f64,
 }
 
 fn default_reason() -> String {
@@ -389,6 +392,10 @@ pub struct WallSpec {
     /// profile: polyline of (radius or half-width, z) from bottom to top [m].
     #[serde(default)]
     pub points: Vec<[f64; 2]>,
+    /// slot: the -x side's half-widths when it differs from `points`
+    /// (accretions, wear) [m].
+    #[serde(default)]
+    pub points_left: Vec<[f64; 2]>,
     /// pie_slice: opening angle [deg].
     pub angle_deg: Option<f64>,
     /// half_slot / pie_slice: material of the axis wall or the side planes.

@@ -51,8 +51,11 @@ pub struct PrimitiveContact {
 /// it touches no wall).
 #[derive(Clone, Debug, PartialEq)]
 pub enum Container {
-    /// |x| < half_width(z) over the profile's z range.
-    Slot(Vec<[f64; 2]>),
+    /// -left(z) < x < right(z) over the profile's z range (half-widths).
+    Slot {
+        right: Vec<[f64; 2]>,
+        left: Vec<[f64; 2]>,
+    },
     /// x >= 0 and x < half_width(z).
     HalfSlot(Vec<[f64; 2]>),
     /// sqrt(x^2 + y^2) < r(z) over the profile's z range.
@@ -85,7 +88,13 @@ impl Container {
             })
         };
         match self {
-            Container::Slot(p) => within(p, c.x.abs()),
+            Container::Slot { right, left } => {
+                if c.x >= 0.0 {
+                    within(right, c.x)
+                } else {
+                    within(left, -c.x)
+                }
+            }
             Container::HalfSlot(p) => c.x >= 0.0 && within(p, c.x),
             Container::Revolution(p) => within(p, (c.x * c.x + c.y * c.y).sqrt()),
             Container::HalfSpace { point, normal } => (c - point).dot(normal) >= 0.0,

@@ -1,0 +1,543 @@
+#!/usr/bin/env python3
+"""Writes the reference study's cases (Adema 2014, chapter 4) as scene files.
+
+Every case exists at the study's size (scenes/<case>.toml) and reduced
+(scenes/reduced/<case>.toml): particles scaled up by a factor k, slot depth
+scaled with them, counts scaled by the volume ratio, so a reduced case runs
+in minutes on one core. Facts come from ../shared/reference/thesis-cases.md;
+choices the study leaves open (furnace profiles, raceway boxes, draw rates)
+are made here once, for every case alike, and stated in the header of each
+file.
+
+    python3 scenes/generate.py      # rewrites the case files
+
+The scene files are what users read and run; this script only keeps the
+many cases consistent. Re-run it after changing it and commit both.
+"""
+
+import math
+import os
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+PI = math.pi
+
+
+def fmt(v):
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return '"%s"' % v
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        if v == 0.0:
+            return "0.0"
+        a = abs(v)
+        if a >= 1e5 or a < 1e-3:
+            return "%.6g" % v
+        return ("%.6f" % v).rstrip("0").rstrip(".") if "." in "%.6f" % v else "%g" % v
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(fmt(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{ " + ", ".join("%s = %s" % (k, fmt(x)) for k, x in v.items()) + " }"
+    raise TypeError(v)
+
+
+def table(name, d, array=False):
+    out = ["[[%s]]" % name if array else "[%s]" % name]
+    for k, v in d.items():
+        if v is None:
+            continue
+        out.append("%s = %s" % (k, fmt(v)))
+    return "\n".join(out) + "\n"
+
+
+def rayleigh(d, rho, g, nu):
+    """Rayleigh time of a sphere of diameter d [s] (physics.md section 1)."""
+    return PI * 0.5 * d * math.sqrt(rho / g) / (0.1631 * nu + 0.8766)
+
+
+def sphere_volume(d):
+    return PI * d ** 3 / 6.0
+
+
+def write(path, header, blocks):
+    text = "".join("# " + l + "\n" if l else "#\n" for l in header.strip("\n").split("\n"))
+    text += "\n" + "\n".join(blocks)
+    full = os.path.join(HERE, path)
+    os.makedirs(os.path.dirname(full), exist_ok=True)
+    with open(full, "w") as f:
+        f.write(text)
+
+
+def half_width(points, z):
+    for (r0, z0), (r1, z1) in zip(points, points[1:]):
+        if z0 <= z <= z1 and z1 > z0:
+            return r0 + (z - z0) / (z1 - z0) * (r1 - r0)
+    return points[-1][0] if z > points[-1][1] else points[0][0]
+
+
+def slot_area(points, z0, z1, n=200):
+    """Area of one half of a slot between heights z0 and z1 [m^2]."""
+    dz = (z1 - z0) / n
+    return sum(half_width(points, z0 + (k + 0.5) * dz) * dz for k in range(n))
+
+
+# ---------------------------------------------------------------------------
+# Geometry study (4.3.3) and Case II (4.3.2): the scaled-down furnace.
+# Profile (not given in the study; chosen): hearth radius 0.50 m up to the
+# tuyere level at 0.45 m, bosh widening to the 0.77 m belly at 1.25-1.65 m,
+# shaft narrowing to 0.55 m at the 3.5 m top.
+FURNACE = [[0.50, 0.0], [0.50, 0.45], [0.77, 1.25], [0.77, 1.65], [0.55, 3.5]]
+RACEWAY_Z = (0.40, 0.65)
+CASE2_MATERIALS = [
+    table("materials", {"name": "burden", "density": 1000.0, "shear_modulus": 1e7, "poisson": 0.5}, True),
+    table("materials", {"name": "wall", "density": 7800.0, "shear_modulus": 1e7, "poisson": 0.5}, True),
+    table("materials", {"name": "inner", "density": 7800.0, "shear_modulus": 1e7, "poisson": 0.5}, True),
+    table("materials", {"name": "axis", "density": 7800.0, "shear_modulus": 1e7, "poisson": 0.5}, True),
+    table("interactions", {"between": ["*", "*"], "restitution": 0.5, "static_friction": 0.4, "rolling_friction": 0.05}, True),
+    table("interactions", {"between": ["burden", "burden"], "restitution": 0.5, "static_friction": 0.6, "rolling_friction": 0.05}, True),
+    table("interactions", {"between": ["burden", "inner"], "restitution": 0.5, "static_friction": 0.001, "rolling_friction": 0.5}, True),
+    table("interactions", {"between": ["burden", "axis"], "restitution": 0.5, "static_friction": 0.0, "rolling_friction": 0.0}, True),
+]
+
+
+def furnace_observe(half, z_min, shaft, r_max=0.77, radial="abs_x", nr=10, average_from=None, end=None):
+    return table("observe", {
+        "radial": radial,
+        "r_max": r_max,
+        "z_min": z_min,
+        "z_max": 3.5,
+        "nr": nr,
+        "nz": 28,
+        "profile_heights": [1.0, 2.0, 3.0],
+        "band": 0.1,
+        "shaft": shaft,
+        "deadman_fraction": 0.2,
+        "average_from": average_from,
+        "every": 0.05,
+        "hearth": [0.0, RACEWAY_Z[0]],
+    })
+
+
+def geometry_case(key, reduced):
+    """(a) half slot, (b) half slot double depth, (c) full slot, (d) pie slice 8 deg, (e) 3D."""
+    k = {"a": 3.5, "b": 3.5, "c": 3.5, "d": 1.5, "e": 2.75}[key] if reduced else 1.0
+    d = (0.022 if key != "e" else 0.04) * k
+    if key == "e" and reduced:
+        d = 0.11
+    depth = {"a": 0.04, "b": 0.075, "c": 0.04}.get(key)
+    if depth is not None:
+        depth *= k
+    count_full = {"a": 9000, "b": 18000, "c": 18000, "d": 9000, "e": 105000}[key]
+    scale = (0.022 if key != "e" else 0.04) / d
+    count = int(round(count_full * (scale ** 3 if key in "de" else scale ** 2)))
+    # Draw: bulk descent speed in the belly (full: 0.01 m/s, 3.45 m in the
+    # study's 345 s; reduced: 0.05 m/s so a CI-sized run renews the shaft).
+    v_d = 0.05 if reduced else 0.01
+    end = 40.0 if reduced else 345.0
+    belly = 0.77
+    if key in "abc":
+        sides = 2 if key == "c" else 1
+        area = belly * depth * sides
+    elif key == "d":
+        area = 0.5 * math.radians(8.0) * belly ** 2
+    else:
+        area = PI * belly ** 2
+    rate_total = v_d * area * 0.6
+    name = {"a": "half-slot", "b": "half-slot-thick", "c": "full-slot", "d": "pie-slice", "e": "full-3d"}[key]
+    title = {
+        "a": "(a) half-diameter slot, frictionless axis wall",
+        "b": "(b) half-diameter slot, double thickness",
+        "c": "(c) full-diameter slot",
+        "d": "(d) pie slice of 8 degrees",
+        "e": "(e) full 3D furnace, ring raceway",
+    }[key]
+    header = f"""
+Geometry study {title} (Adema 2014, 4.3.3){', reduced' if reduced else ''}.
+Spheres of {d:.4g} m{f' (the study: {0.022 if key != "e" else 0.04} m, scaled by {k})' if reduced else ''}, properties of Case II; periodic
+front/back where the geometry has them; coke-free single-material burden
+removed at a set volumetric rate from raceway volumes at the wall just
+above the hearth ({'a ring' if key == 'e' else 'a box per wall'}); layers charged at the stock line.
+Particles: {count} in the initial bed (the study: {count_full}).
+Draw: bulk descent {v_d} m/s in the belly ({rate_total:.4g} m3/s of solid in total).
+Deadman: measured above the tuyeres (the study: "a deadman above the
+tuyeres ... mostly caused by the geometry"), from z = {RACEWAY_Z[1]} m.
+Profile (not given in the study; chosen): hearth r 0.50 m to 0.45 m,
+bosh to the 0.77 m belly at 1.25-1.65 m, shaft to 0.55 m at 3.5 m.
+"""
+    blocks = [
+        table("scene", {"name": f"geometry-{key}-{name}" + ("-reduced" if reduced else ""),
+                        "description": f"Geometry study {title}" + (", reduced" if reduced else ""), "seed": 7}),
+        # Reduced: a quarter of the Rayleigh time (8 steps per impact at the
+        # 3 m/s of a charged layer's fall; the builder's floor is 5).
+        table("run", {"end_time": end, "dt": round(0.25 * rayleigh(d, 1000.0, 1e7, 0.5), 7) if reduced else None,
+                      "dt_fraction": 0.2, "max_speed": 10.0, "impact_speed": 3.0}),
+        table("contact", {"rolling": "epsd"}),
+    ] + CASE2_MATERIALS + [
+        table("templates", {"name": "sphere", "material": "burden", "diameter": d}, True),
+    ]
+    mode = {"a": "half_slot", "b": "half_slot", "c": "slot", "d": "pie_slice", "e": "revolution"}[key]
+    wall = {"name": "furnace", "kind": "profile", "mode": mode, "material": "wall", "points": FURNACE}
+    if mode == "half_slot":
+        wall["side_material"] = "axis"
+    if mode == "pie_slice":
+        wall["angle_deg"] = 8.0
+        wall["side_material"] = "inner"
+        # Cut the tip where the slice is 1.5 particle diameters wide.
+        wall["tip_cut"] = round(1.5 * d / math.radians(8.0), 4)
+    blocks.append(table("walls", wall, True))
+    blocks.append(table("walls", {"name": "hearth-bottom", "kind": "plane", "material": "wall", "point": [0, 0, 0], "normal": [0, 0, 1]}, True))
+    if depth is not None:
+        blocks.append(table("periodic", {"y": [0.0, depth]}))
+    # Initial bed: layers of equal height, tags 0, 1, 2, ... up to 2.9 m.
+    z_top = 2.7
+    n_layers = 8
+    lay_h = z_top / n_layers
+    if key in "abc":
+        width_fn = lambda z0, z1: slot_area(FURNACE, z0, z1) * (2 if key == "c" else 1) * depth
+    elif key == "d":
+        width_fn = lambda z0, z1: sum(0.5 * math.radians(8.0) * (half_width(FURNACE, z0 + (j + 0.5) * (z1 - z0) / 50) ** 2 - wall["tip_cut"] ** 2) * (z1 - z0) / 50 for j in range(50))
+    else:
+        width_fn = lambda z0, z1: sum(PI * half_width(FURNACE, z0 + (j + 0.5) * (z1 - z0) / 50) ** 2 * (z1 - z0) / 50 for j in range(50))
+    total_vol = width_fn(0.0, z_top)
+    for j in range(n_layers):
+        z0, z1 = j * lay_h, (j + 1) * lay_h
+        # A loose lattice holds only part of a settled layer (one row in a
+        # thin periodic slot): the initial bed settles low and charging tops
+        # it up to the stock line within the first seconds.
+        fill = {"a": 0.25, "b": 0.40, "c": 0.26, "d": 0.19, "e": 0.29}[key] if reduced else 0.3
+        n = int(round(fill * count * width_fn(z0, z1) / total_vol))
+        if key in "abc":
+            lo = [0.0 if key != "c" else -0.77, 0.0, z0 + 0.5 * d]
+            hi = [0.77, depth, z1]
+        else:
+            lo = [-0.77, -0.77, z0 + 0.5 * d]
+            hi = [0.77, 0.77, z1]
+        # The lattice (a loose cubic packing) fills the part of the box
+        # inside the furnace; boxes are 25 % taller than the settled layer.
+        lo[2] = 1.25 * z0 + 0.5 * d
+        hi[2] = 1.25 * z1
+        blocks.append(table("insert", {"template": "sphere", "method": "lattice", "count": n, "min": lo, "max": hi, "tag": j}, True))
+    # Raceways at the wall just above the hearth.
+    rz0, rz1 = RACEWAY_Z
+    if key == "e":
+        blocks.append(table("sinks", {"name": "raceway", "kind": "ring", "r_in": 0.36, "r_out": 0.70, "z_min": rz0, "z_max": rz1,
+                                      "rate": rate_total, "reason": "raceway", "start": 1.0}, True))
+    elif key == "d":
+        blocks.append(table("sinks", {"name": "raceway", "kind": "ring", "r_in": 0.36, "r_out": 0.70, "z_min": rz0, "z_max": rz1,
+                                      "rate": rate_total, "reason": "raceway", "start": 1.0}, True))
+    else:
+        sides = [1] if key != "c" else [1, -1]
+        for s in sides:
+            lo = [0.36, -1.0, rz0] if s > 0 else [-0.70, -1.0, rz0]
+            hi = [0.70, 1.0, rz1] if s > 0 else [-0.36, 1.0, rz1]
+            blocks.append(table("sinks", {"name": "raceway-right" if s > 0 else "raceway-left", "kind": "box", "min": lo, "max": hi,
+                                          "rate": rate_total / len(sides), "reason": "raceway", "start": 1.0}, True))
+    # Charging: one material, layers as thick as the initial ones.
+    layer_n = int(round(count * width_fn(2.6, 2.6 + lay_h) / total_vol))
+    charging = {"stock_level": 2.9, "release_z": 3.0, "velocity": [0.0, 0.0, -0.5], "probe": [0.0, 0.5], "first_tag": n_layers}
+    if key in "ab":
+        charging["mirror"] = False
+    if key in "de":
+        charging["geometry"] = "ring"
+    blocks.append(table("charging", charging))
+    zone_r = 0.53
+    blocks.append("[[charging.layers]]\ntemplate = \"sphere\"\nzones = [%s]\n" % fmt({"r_min": 0.0, "r_max": zone_r, "count": layer_n}))
+    radial = "cylindrical" if key in "de" else "abs_x"
+    blocks.append(furnace_observe(key != "c", RACEWAY_Z[1], [2.0, 2.8], radial=radial, average_from=10.0 if reduced else 100.0))
+    blocks.append(table("output", {"series_every": 0.5, "particles_every": end / 12, "checkpoint_every": 20000}))
+    write(("reduced/" if reduced else "") + f"geometry-{key}-{name}.toml", header, blocks)
+
+
+
+# ---------------------------------------------------------------------------
+# Case II (4.3.2): 15 degree pie slice of the scaled-down furnace, four
+# particle shapes, "inner" side planes (low sliding, high rolling friction
+# to imitate the bed continuing beyond them), outlet in the side wall.
+SHAPES = {
+    # name: (template shape, member diameter, overall width) [m]; ~0.022 m across.
+    "spheres": ("sphere", 0.022, None),
+    "bipyramid": ("bipyramid6", 0.013, 0.022),
+    "cube": ("cube8", 0.014, 0.022),
+    "elongated": ("elongated3", 0.016, 0.022 * 1.45),
+}
+
+
+SIDE_PHYSICAL = "physical walls with the particle-particle coefficients (the study's variant f)"
+SIDE_INNER = '"inner" walls, static friction 0.001 and rolling friction 0.5 (imitating the bed beyond them)'
+
+
+def case2(shape, physical_walls, reduced):
+    k = 2.5 if reduced else 1.0
+    kind, dm, width = SHAPES[shape]
+    dm *= k
+    width = width * k if width else None
+    across = 0.022 * k
+    angle = 15.0
+    tip = round(1.5 * across / math.radians(angle), 4)
+    # Volume of one particle and of the slice; counts from a solid fraction 0.58.
+    vol_slice = lambda z0, z1: sum(0.5 * math.radians(angle) * (half_width(FURNACE, z0 + (j + 0.5) * (z1 - z0) / 60) ** 2 - tip ** 2) * (z1 - z0) / 60 for j in range(60))
+    vp = sphere_volume(across) * (1.0 if shape == "spheres" else 0.75)
+    layer_full = 1500
+    layer_n = int(round(layer_full / k ** 3))
+    v_outlet = 0.0
+    name = f"case-ii-pie-{shape}" + ("-physical-walls" if physical_walls else "")
+    header = f"""
+Case II (Adema 2014, 4.3.2){', reduced' if reduced else ''}: a {angle:.0f} degree pie slice of a scaled-down
+furnace, 3.5 m high, radius up to 0.77 m, the tip at the axis cut where the
+slice is 1.5 particles wide (r = {tip} m); particles: {shape} (~{across:.3g} m across;
+the study's {'sphere 22 mm; 6 x 13 mm bi-pyramid; 8 x 14 mm cube; 3 x 16 mm elongated'}{f', scaled by {k}' if reduced else ''}).
+Side planes: {SIDE_PHYSICAL if physical_walls else SIDE_INNER}.
+Outlet in the side wall: particles reaching a region at the wall just above
+the hearth leave (gravity discharge; the study's outlet size is not given).
+Layers of {layer_n} particles (the study: 1500), single particle type.
+Profile (not given in the study; chosen): as the geometry study.
+"""
+    blocks = [
+        table("scene", {"name": name + ("-reduced" if reduced else ""), "description": f"Case II pie slice, {shape}" + (", physical side walls" if physical_walls else "") + (", reduced" if reduced else ""), "seed": 11}),
+        table("run", {"end_time": 40.0 if reduced else 200.0, "dt": round(0.25 * rayleigh(dm, 1000.0, 1e7, 0.5), 7) if reduced else None,
+                      "dt_fraction": 0.2, "max_speed": 10.0, "impact_speed": 3.0}),
+        table("contact", {"rolling": "epsd"}),
+    ] + CASE2_MATERIALS
+    if physical_walls:
+        blocks.append(table("interactions", {"between": ["burden", "inner"], "restitution": 0.5, "static_friction": 0.6, "rolling_friction": 0.05}, True))
+    tpl = {"name": "particle", "material": "burden", "shape": kind, "diameter": dm}
+    if width:
+        tpl["width"] = width
+    blocks.append(table("templates", tpl, True))
+    blocks.append(table("walls", {"name": "furnace", "kind": "profile", "mode": "pie_slice", "material": "wall", "points": FURNACE,
+                                  "angle_deg": angle, "side_material": "inner", "tip_cut": tip}, True))
+    blocks.append(table("walls", {"name": "hearth-bottom", "kind": "plane", "material": "wall", "point": [0, 0, 0], "normal": [0, 0, 1]}, True))
+    n_layers = 8
+    lay_h = 2.7 / n_layers
+    total = vol_slice(0.0, 2.7) * 0.58 / vp
+    for j in range(n_layers):
+        z0, z1 = j * lay_h, (j + 1) * lay_h
+        n = int(round({"spheres": 0.12, "bipyramid": 0.12, "cube": 0.07, "elongated": 0.05}[shape] * total * vol_slice(z0, z1) / vol_slice(0.0, 2.7)))
+        blocks.append(table("insert", {"template": "particle", "method": "random", "count": n, "min": [0.0, -0.4, 1.3 * z0 + 0.6 * across],
+                                       "max": [0.77, 0.4, 1.3 * z1], "tag": j}, True))
+    blocks.append(table("sinks", {"name": "outlet", "kind": "ring", "r_in": 0.50 - 3.0 * across, "r_out": 0.80, "z_min": 0.45, "z_max": 0.45 + 3.0 * across,
+                                  "reason": "outlet", "start": 1.5}, True))
+    blocks.append(table("charging", {"geometry": "ring", "stock_level": 2.9, "release_z": 3.0, "velocity": [0.0, 0.0, -0.5], "probe": [0.0, 0.5], "first_tag": n_layers}))
+    blocks.append("[[charging.layers]]\ntemplate = \"particle\"\nzones = [%s]\n" % fmt({"r_min": tip, "r_max": 0.56, "count": layer_n}))
+    blocks.append(furnace_observe(True, 0.45, [2.0, 2.8], radial="cylindrical", average_from=15.0 if reduced else 50.0))
+    blocks.append(table("output", {"series_every": 0.5, "particles_every": 5.0 if reduced else 10.0, "checkpoint_every": 20000}))
+    write(("reduced/" if reduced else "") + name + ".toml", header, blocks)
+
+
+# ---------------------------------------------------------------------------
+# Case I (4.3.1): lab-scale slots after Zhou et al. (2005), physical
+# (Perspex) front and back walls.
+def case1(variant, reduced):
+    """variant: "ia", "ib-spheres", "ib-clumps", "ib-clumps-low-wall-friction", "ib-spheres-low-wall-friction"."""
+    k = 2.0 if reduced else 1.0
+    d = 0.01 * k
+    depth = 0.05 * k if reduced else 0.05
+    if variant == "ia":
+        height, half = 0.925, 0.1375
+        # Vertical throat (top 0.125 m), sloping shaft widening to a 0.19 m
+        # half-width belly at 0.35 m, vertical down to the bottom (chosen).
+        prof = [[0.19, 0.0], [0.19, 0.35], [half, 0.80], [half, height]]
+        g, rho, nu, e, mu, mur, dt_s = 3e8, 2500.0, 0.172, 0.0001, 0.4, 0.1, 2.5e-5
+        layer = 1000
+    else:
+        height, half = 1.025, 0.1375
+        prof = [[half, 0.0], [half, height]]
+        g, rho, nu, e, mu, mur, dt_s = 3e8, 2500.0, 0.172, 0.6, 0.4, 0.1, 3e-5
+        layer = 750 if "spheres" in variant else 150
+    if reduced:
+        # The study lowered the shear modulus itself to speed runs up (Case
+        # II); here 10x for the reduced lab slots.
+        g /= 10.0
+    clumps = "clumps" in variant
+    low = "low-wall" in variant
+    mu_w = 0.1 if low else 0.4
+    # Reduced: particles twice as large, the slot twice as deep; counts / 4.
+    count0 = 17300 if variant != "ia" else 14000
+    count = int(round(count0 / (k ** 2)))
+    if clumps:
+        count = int(round(count * 0.29))  # equal solid volume in 8-sphere cubes
+    layer_n = int(round(layer / (k ** 2)))
+    name = f"case-{variant}"
+    header = f"""
+Case {'Ia' if variant == 'ia' else 'Ib'} (Adema 2014, 4.3.1, after Zhou et al. 2005){', reduced' if reduced else ''}: lab-scale slot with
+physical front and back walls (Perspex), {'spheres' if not clumps else '8-sphere cubic clumps (0.016 m)'}{', particle-wall friction 0.1' if low else ''}.
+Height {height} m, width {2 * half} m at the top, depth {depth} m{' (the study: 0.05 m)' if reduced else ''}.
+{'A vertical throat, a sloping shaft (profile chosen: belly half-width 0.19 m); outlets: two gaps in the bottom next to the side walls.' if variant == 'ia' else 'Hearth below the outlet level; outlets 0.03 m high in both side walls.'}
+Particles {d} m{' (the study: 0.01 m, scaled by 2)' if reduced else ''}, density {rho}, Poisson {nu}, shear modulus {g:g} Pa,
+restitution {e}, static friction 0.4 (p-p) and {mu_w} (p-w), rolling friction {mur}.
+Initial packing {count} particles, layers of {layer_n} charged when the surface reaches the throat.
+"""
+    blocks = [
+        table("scene", {"name": name + ("-reduced" if reduced else ""), "description": f"Case {'Ia' if variant == 'ia' else 'Ib'} lab slot, {variant}" + (", reduced" if reduced else ""), "seed": 5}),
+        table("run", {"end_time": (5.0 if variant != "ia" else 12.0) if reduced else 60.0, "dt": round(0.25 * rayleigh(d, rho, g, nu), 8),
+                      "dt_fraction": 0.25, "max_speed": 10.0, "impact_speed": 2.0}),
+        table("contact", {"rolling": "epsd"}),
+        table("materials", {"name": "glass", "density": rho, "shear_modulus": g, "poisson": nu}, True),
+        table("materials", {"name": "perspex", "density": 1190.0, "shear_modulus": g, "poisson": nu}, True),
+        table("interactions", {"between": ["glass", "glass"], "restitution": e, "static_friction": mu, "rolling_friction": mur}, True),
+        table("interactions", {"between": ["glass", "perspex"], "restitution": e, "static_friction": mu_w, "rolling_friction": mur}, True),
+        table("interactions", {"between": ["perspex", "perspex"], "restitution": e, "static_friction": mu_w, "rolling_friction": mur}, True),
+    ]
+    if clumps:
+        blocks.append(table("templates", {"name": "particle", "material": "glass", "shape": "cube8", "diameter": d, "width": 0.016 * k}, True))
+    else:
+        blocks.append(table("templates", {"name": "particle", "material": "glass", "diameter": d}, True))
+    bottom = 0.0
+    if variant == "ia":
+        blocks.append(table("walls", {"name": "sides", "kind": "profile", "mode": "slot", "material": "perspex", "points": prof}, True))
+        gap = 0.04 * k
+        blocks.append(table("walls", {"name": "bottom", "kind": "rectangle", "material": "perspex", "origin": [-(0.19 - gap), -0.01, 0.0],
+                                      "u": [2 * (0.19 - gap), 0.0, 0.0], "v": [0.0, depth + 0.02, 0.0]}, True))
+        for s, nm in ((1, "outlet-right"), (-1, "outlet-left")):
+            lo = [0.19 - gap - 0.05, -0.5, -0.5] if s > 0 else [-0.25, -0.5, -0.5]
+            hi = [0.25, 0.5, -0.02] if s > 0 else [-(0.19 - gap) + 0.05, 0.5, -0.02]
+            blocks.append(table("sinks", {"name": nm, "kind": "box", "min": lo, "max": hi, "reason": "outlet", "start": 1.0}, True))
+    else:
+        # Side walls as rectangles with a 0.03 m outlet gap at z = 0.15-0.18 m.
+        zo0, zo1 = 0.15, 0.15 + 0.03 * k
+        for s in (1, -1):
+            x = s * half
+            blocks.append(table("walls", {"name": f"side-{'right' if s > 0 else 'left'}-low", "kind": "rectangle", "material": "perspex",
+                                          "origin": [x, -0.01, 0.0], "u": [0.0, depth + 0.02, 0.0], "v": [0.0, 0.0, zo0]}, True))
+            blocks.append(table("walls", {"name": f"side-{'right' if s > 0 else 'left'}-high", "kind": "rectangle", "material": "perspex",
+                                          "origin": [x, -0.01, zo1], "u": [0.0, depth + 0.02, 0.0], "v": [0.0, 0.0, height + 0.3 - zo1]}, True))
+            lo = [half + 0.005, -0.5, -0.5] if s > 0 else [-half - 0.5, -0.5, -0.5]
+            hi = [half + 0.5, 0.5, height] if s > 0 else [-half - 0.005, 0.5, height]
+            blocks.append(table("sinks", {"name": f"outlet-{'right' if s > 0 else 'left'}", "kind": "box", "min": lo, "max": hi, "reason": "outlet", "start": 1.0}, True))
+        blocks.append(table("walls", {"name": "bottom", "kind": "plane", "material": "perspex", "point": [0, 0, 0], "normal": [0, 0, 1]}, True))
+    blocks.append(table("walls", {"name": "front", "kind": "plane", "material": "perspex", "point": [0, 0, 0], "normal": [0, 1, 0]}, True))
+    blocks.append(table("walls", {"name": "back", "kind": "plane", "material": "perspex", "point": [0, depth, 0], "normal": [0, -1, 0]}, True))
+    top_fill = height - 0.1 - (0.125 if variant == "ia" else 0.0)
+    n_layers = 6
+    for j in range(n_layers):
+        z0 = top_fill * j / n_layers
+        z1 = top_fill * (j + 1) / n_layers
+        fill = (0.15 if clumps else 0.55) if variant != "ia" else 0.42
+        blocks.append(table("insert", {"template": "particle", "method": "lattice", "count": int(fill * count / n_layers),
+                                       "min": [-0.19, 0.0, 1.2 * z0 + 0.6 * d], "max": [0.19, depth, 1.2 * z1], "tag": j}, True))
+    level = top_fill
+    blocks.append(table("charging", {"stock_level": level, "release_z": level + 0.05, "velocity": [0.0, 0.0, -0.3],
+                                     "y": [0.0, depth], "probe": [0.0, 0.1], "first_tag": n_layers}))
+    blocks.append("[[charging.layers]]\ntemplate = \"particle\"\nzones = [%s]\n" % fmt({"r_min": 0.0, "r_max": half - 0.6 * d * (1.6 if clumps else 1.0), "count": layer_n}))
+    blocks.append(table("observe", {"radial": "abs_x", "r_max": half + (0.19 - half if variant == 'ia' else 0.0), "z_min": 0.2, "z_max": height, "nr": 6, "nz": 20,
+                                    "profile_heights": [0.4, 0.6], "band": 0.05, "shaft": [0.5, 0.75], "average_from": 2.0 if reduced else 10.0, "every": 0.02}))
+    blocks.append(table("output", {"series_every": 0.1, "particles_every": 1.0 if reduced else 2.0, "checkpoint_every": 20000}))
+    write(("reduced/" if reduced else "") + name + ".toml", header, blocks)
+
+
+
+# ---------------------------------------------------------------------------
+# Case V (4.6): burden descent in the full-height EBF slot with wall
+# accretions and lining wear, no gas. EBF profile (not given in the study;
+# chosen from public descriptions, the same as Case III's): hearth bottom at
+# z = 0, tuyeres at 0.8 m, hearth half-width 0.6 m, bosh to a 0.75 m belly at
+# 1.8-2.3 m, shaft narrowing to 0.48 m at the stock line (6.4 m), throat to 6.8 m.
+EBF = [[0.6, 0.0], [0.6, 1.1], [0.75, 1.8], [0.75, 2.3], [0.48, 6.4], [0.48, 6.8]]
+
+
+def bump(points, z0, z1, depth):
+    """The profile with a smooth accretion (depth > 0, inward) or wear
+    (depth < 0, outward) between z0 and z1 [m]."""
+    zs = sorted(set([p[1] for p in points] + [z0 + (z1 - z0) * j / 8 for j in range(9)]))
+    out = []
+    for z in zs:
+        r = half_width(points, z)
+        if z0 < z < z1:
+            r -= depth * math.sin(PI * (z - z0) / (z1 - z0)) ** 2
+        out.append([round(r, 5), round(z, 5)])
+    return out
+
+
+CASE5 = {
+    "a": ("clean", None),
+    "b": ("accretion-upper", (4.8, 5.5, 0.15)),
+    "c": ("accretion-upper-large", (4.5, 5.7, 0.25)),
+    "d": ("accretion-lower-long", (2.7, 4.0, 0.12)),
+    "e": ("wear-upper", (4.6, 5.8, -0.10)),
+}
+
+
+def case5(key, reduced):
+    k = 3.0 if reduced else 1.0
+    label, acc = CASE5[key]
+    dp = 0.02 * k
+    depth = 0.12 * (1.5 if reduced else 1.0)
+    pel_layer = int(round(1820 * (depth / 0.12) / k ** 3))
+    coke_layer = int(round(490 * (depth / 0.12) / k ** 3))
+    shrink = [0.0159, 0.0126, 0.0100, 0.0079]
+    name = f"case-v-{key}-{label}"
+    header = f"""
+Case V (Adema 2014, 4.6){', reduced' if reduced else ''}: burden descent in the full-height EBF slot (6.8 m),
+{label.replace('-', ' ')}{f' on the left wall between z = {acc[0]} and {acc[1]} m, {abs(acc[2])} m deep' if acc else ''}; no gas.
+Slot depth {depth} m, periodic. Coke: 4-sphere pyramids {0.036 * k:.3g} m wide; pellets {dp:.3g} m
+{'(the study: 0.036 m and 0.02 m, scaled by 3)' if reduced else ''}, shrinking in four steps (each halving the volume) on
+lines of an inverted-V cohesive zone and removed at the fifth; coke leaves at the raceways.
+Layers: {pel_layer} pellets, {coke_layer} coke clumps (the study: 1820 and 490 in a 0.12 m slot).
+Profile (not given in the study; chosen, as Case III): hearth half-width 0.6 m, tuyeres at 0.8 m,
+belly 0.75 m at 1.8-2.3 m, shaft to 0.48 m at the 6.4 m stock line.
+"""
+    blocks = [
+        table("scene", {"name": name + ("-reduced" if reduced else ""), "description": f"Case V EBF slot, {label}" + (", reduced" if reduced else ""), "seed": 13}),
+        table("run", {"end_time": 90.0 if reduced else 400.0, "dt": round(0.25 * rayleigh(0.0079 * k, 4000.0, 1e7, 0.35), 7) if reduced else None,
+                      "dt_fraction": 0.2, "max_speed": 10.0, "impact_speed": 3.0}),
+        table("contact", {"rolling": "epsd"}),
+        table("materials", {"name": "coke", "density": 1000.0, "shear_modulus": 1e7, "poisson": 0.35}, True),
+        table("materials", {"name": "pellet", "density": 4000.0, "shear_modulus": 1e7, "poisson": 0.35}, True),
+        table("materials", {"name": "wall", "density": 7800.0, "shear_modulus": 1e7, "poisson": 0.35}, True),
+        table("interactions", {"between": ["coke", "*"], "restitution": 0.5, "static_friction": 0.76, "rolling_friction": 0.05}, True),
+        table("interactions", {"between": ["pellet", "*"], "restitution": 0.5, "static_friction": 1.0, "rolling_friction": 0.05}, True),
+        table("interactions", {"between": ["pellet", "coke"], "restitution": 0.5, "static_friction": 0.88, "rolling_friction": 0.05}, True),
+        table("interactions", {"between": ["wall", "wall"], "restitution": 0.5, "static_friction": 0.76, "rolling_friction": 0.05}, True),
+        table("templates", {"name": "coke", "material": "coke", "shape": "pyramid4", "diameter": dp, "width": 0.036 * k}, True),
+        table("templates", {"name": "pellet", "material": "pellet", "diameter": dp}, True),
+    ]
+    wall = {"name": "furnace", "kind": "profile", "mode": "slot", "material": "wall", "points": EBF}
+    if acc:
+        wall["points_left"] = bump(EBF, *acc)
+    blocks.append(table("walls", wall, True))
+    blocks.append(table("walls", {"name": "hearth-bottom", "kind": "plane", "material": "wall", "point": [0, 0, 0], "normal": [0, 0, 1]}, True))
+    blocks.append(table("periodic", {"y": [0.0, depth]}))
+    # Start with a loose coke bed; charging tops it up with pellet and coke layers.
+    vol = lambda z0, z1: 2.0 * slot_area(EBF, z0, z1) * depth
+    vc = 0.55 * sphere_volume(0.036 * k)
+    vpel = sphere_volume(dp)
+    n_coke = int(round(0.25 * vol(0.0, 3.2) * 0.55 / vc))
+    blocks.append(table("insert", {"template": "coke", "method": "lattice", "count": n_coke, "min": [-0.75, 0.0, 0.5 * 0.036 * k], "max": [0.75, depth, 3.2 * 1.35], "tag": 0}, True))
+    # Layers above come from charging (the stock line is far below at the start).
+    tag = 1
+    for s in (1, -1):
+        lo = [0.35, -1.0, 0.8] if s > 0 else [-0.61, -1.0, 0.8]
+        hi = [0.61, 1.0, 1.15] if s > 0 else [-0.35, 1.0, 1.15]
+        # Raceways: coke at a rate that descends the shaft by ~2 cm/s (reduced: 5 cm/s).
+        rate = (0.05 if reduced else 0.02) * 0.75 * depth * 0.55 * 0.5
+        blocks.append(table("sinks", {"name": "raceway-right" if s > 0 else "raceway-left", "kind": "box", "min": lo, "max": hi,
+                                      "materials": ["coke"], "rate": rate, "reason": "raceway", "start": 1.0}, True))
+    # Inverted V: top 3.4 m under the stock line at the axis, root 0.95 m
+    # lower at the wall, 0.3 m thick: five lines 0.075 m apart.
+    top = 6.4 - 3.4
+    lines = [[[0.0, round(top - 0.075 * j, 4)], [0.7, round(top - 0.95 - 0.075 * j, 4)]] for j in range(5)]
+    blocks.append("[cohesive_zone]\nmaterial = \"pellet\"\nlines = [\n%s\n]\ndiameters = %s\n" % (
+        ",\n".join("  " + fmt(l) for l in lines), fmt([round(x * k, 5) for x in shrink])))
+    blocks.append(table("charging", {"stock_level": 6.4, "release_z": 6.5, "velocity": [0.0, 0.0, -0.5], "probe": [0.0, 0.4], "first_tag": tag}))
+    blocks.append("[[charging.layers]]\ntemplate = \"pellet\"\nzones = [%s]\n" % fmt({"r_min": 0.12, "r_max": 0.45, "count": pel_layer}))
+    blocks.append("[[charging.layers]]\ntemplate = \"coke\"\nzones = [%s]\n" % fmt({"r_min": 0.0, "r_max": 0.45, "count": coke_layer}))
+    blocks.append(table("observe", {"radial": "abs_x", "r_max": 0.75, "z_min": 1.15, "z_max": 6.8, "nr": 10, "nz": 38,
+                                    "profile_heights": [3.5, 4.5, 5.5], "band": 0.1, "shaft": [4.0, 6.0], "ore": "pellet",
+                                    "average_from": 20.0 if reduced else 80.0, "every": 0.05, "hearth": [0.0, 0.8]}))
+    blocks.append(table("output", {"series_every": 0.5, "particles_every": 5.0 if reduced else 10.0, "checkpoint_every": 20000}))
+    write(("reduced/" if reduced else "") + name + ".toml", header, blocks)
+
+
+if __name__ == "__main__":
+    for reduced in (False, True):
+        for key in "abcde":
+            geometry_case(key, reduced)
+        for shape in SHAPES:
+            case2(shape, False, reduced)
+        case2("spheres", True, reduced)
+        for v in ("ia", "ib-spheres", "ib-clumps", "ib-spheres-low-wall-friction", "ib-clumps-low-wall-friction"):
+            case1(v, reduced)
+        for key in CASE5:
+            case5(key, reduced)
