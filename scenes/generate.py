@@ -135,7 +135,7 @@ def geometry_case(key, reduced):
     # Draw: bulk descent speed in the belly (full: 0.01 m/s, 3.45 m in the
     # study's 345 s; reduced: 0.05 m/s so a CI-sized run renews the shaft).
     v_d = 0.05 if reduced else 0.01
-    end = 40.0 if reduced else 345.0
+    end = 30.0 if reduced else 345.0
     belly = 0.77
     if key in "abc":
         sides = 2 if key == "c" else 1
@@ -245,7 +245,7 @@ bosh to the 0.77 m belly at 1.25-1.65 m, shaft to 0.55 m at 3.5 m.
     zone_r = 0.53
     blocks.append("[[charging.layers]]\ntemplate = \"sphere\"\nzones = [%s]\n" % fmt({"r_min": 0.0, "r_max": zone_r, "count": layer_n}))
     radial = "cylindrical" if key in "de" else "abs_x"
-    blocks.append(furnace_observe(key != "c", RACEWAY_Z[1], [2.0, 2.8], radial=radial, average_from=10.0 if reduced else 100.0))
+    blocks.append(furnace_observe(key != "c", RACEWAY_Z[1], [2.0, 2.8], radial=radial, average_from=8.0 if reduced else 100.0))
     blocks.append(table("output", {"series_every": 0.5, "particles_every": end / 12, "checkpoint_every": 20000}))
     write(("reduced/" if reduced else "") + f"geometry-{key}-{name}.toml", header, blocks)
 
