@@ -102,6 +102,10 @@ CASE2_MATERIALS = [
 ]
 
 
+# Deadman: cells slower than half the shaft mean descent. The study drew its
+# deadman from residence-time pictures; at 0.2 of the shaft mean the reduced
+# half slot's slow zone at the axis is a single grid cell, at 0.5 it is the
+# zone the pictures show (docs/reproduction.md gives both).
 def furnace_observe(half, z_min, shaft, r_max=0.77, radial="abs_x", nr=10, average_from=None, end=None):
     return table("observe", {
         "radial": radial,
@@ -113,7 +117,7 @@ def furnace_observe(half, z_min, shaft, r_max=0.77, radial="abs_x", nr=10, avera
         "profile_heights": [1.0, 2.0, 3.0],
         "band": 0.1,
         "shaft": shaft,
-        "deadman_fraction": 0.2,
+        "deadman_fraction": 0.5,
         "average_from": average_from,
         "every": 0.05,
         "hearth": [0.0, RACEWAY_Z[0]],
