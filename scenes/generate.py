@@ -375,7 +375,7 @@ Initial packing {count} particles, layers of {layer_n} charged when the surface 
 """
     blocks = [
         table("scene", {"name": name + ("-reduced" if reduced else ""), "description": f"Case {'Ia' if variant == 'ia' else 'Ib'} lab slot, {variant}" + (", reduced" if reduced else ""), "seed": 5}),
-        table("run", {"end_time": (5.0 if variant != "ia" else 12.0) if reduced else 60.0, "dt": round(0.25 * rayleigh(d, rho, g, nu), 8),
+        table("run", {"end_time": (4.0 if variant != "ia" else 12.0) if reduced else 30.0, "dt": round(0.25 * rayleigh(d, rho, g, nu), 8),
                       "dt_fraction": 0.25, "max_speed": 10.0, "impact_speed": 2.0}),
         table("contact", {"rolling": "epsd"}),
         table("materials", {"name": "glass", "density": rho, "shear_modulus": g, "poisson": nu}, True),
@@ -399,28 +399,30 @@ Initial packing {count} particles, layers of {layer_n} charged when the surface 
             hi = [0.25, 0.5, -0.02] if s > 0 else [-(0.19 - gap) + 0.05, 0.5, -0.02]
             blocks.append(table("sinks", {"name": nm, "kind": "box", "min": lo, "max": hi, "reason": "outlet", "start": 1.0}, True))
     else:
-        # Side walls as rectangles with a 0.03 m outlet gap at z = 0.15-0.18 m.
+        # Side walls; the 0.03 m outlets in them are sink regions just
+        # inside the walls at z = 0.15-0.18 m that take every particle
+        # entering (an open hole: particles above fall into it). A true gap
+        # between two wall rectangles jammed at three particle diameters
+        # with these frictions.
         zo0, zo1 = 0.15, 0.15 + 0.03 * k
+        blocks.append(table("walls", {"name": "sides", "kind": "profile", "mode": "slot", "material": "perspex", "points": prof}, True))
         for s in (1, -1):
-            x = s * half
-            blocks.append(table("walls", {"name": f"side-{'right' if s > 0 else 'left'}-low", "kind": "rectangle", "material": "perspex",
-                                          "origin": [x, -0.01, 0.0], "u": [0.0, depth + 0.02, 0.0], "v": [0.0, 0.0, zo0]}, True))
-            blocks.append(table("walls", {"name": f"side-{'right' if s > 0 else 'left'}-high", "kind": "rectangle", "material": "perspex",
-                                          "origin": [x, -0.01, zo1], "u": [0.0, depth + 0.02, 0.0], "v": [0.0, 0.0, height + 0.3 - zo1]}, True))
-            lo = [half + 0.005, -0.5, -0.5] if s > 0 else [-half - 0.5, -0.5, -0.5]
-            hi = [half + 0.5, 0.5, height] if s > 0 else [-half - 0.005, 0.5, height]
+            lo = [half - 1.2 * d, -0.5, zo0] if s > 0 else [-half - 0.1, -0.5, zo0]
+            hi = [half + 0.1, 0.5, zo1] if s > 0 else [-half + 1.2 * d, 0.5, zo1]
             blocks.append(table("sinks", {"name": f"outlet-{'right' if s > 0 else 'left'}", "kind": "box", "min": lo, "max": hi, "reason": "outlet", "start": 1.0}, True))
         blocks.append(table("walls", {"name": "bottom", "kind": "plane", "material": "perspex", "point": [0, 0, 0], "normal": [0, 0, 1]}, True))
     blocks.append(table("walls", {"name": "front", "kind": "plane", "material": "perspex", "point": [0, 0, 0], "normal": [0, 1, 0]}, True))
     blocks.append(table("walls", {"name": "back", "kind": "plane", "material": "perspex", "point": [0, depth, 0], "normal": [0, -1, 0]}, True))
     top_fill = height - 0.1 - (0.125 if variant == "ia" else 0.0)
     n_layers = 6
+    stretch = min(1.2, (height - 0.01) / top_fill)
     for j in range(n_layers):
         z0 = top_fill * j / n_layers
         z1 = top_fill * (j + 1) / n_layers
-        fill = (0.15 if clumps else 0.55) if variant != "ia" else 0.42
+        fill = (0.11 if clumps else 0.41) if variant != "ia" else 0.42
         blocks.append(table("insert", {"template": "particle", "method": "lattice", "count": int(fill * count / n_layers),
-                                       "min": [-0.19, 0.0, 1.2 * z0 + 0.6 * d], "max": [0.19, depth, 1.2 * z1], "tag": j}, True))
+                                       "min": [-0.19 if variant == "ia" else -half, 0.0, stretch * z0 + 0.6 * d],
+                                       "max": [0.19 if variant == "ia" else half, depth, stretch * z1], "tag": j}, True))
     level = top_fill
     blocks.append(table("charging", {"stock_level": level, "release_z": level + 0.05, "velocity": [0.0, 0.0, -0.3],
                                      "y": [0.0, depth], "probe": [0.0, 0.1], "first_tag": n_layers}))
