@@ -58,6 +58,12 @@ pub struct RenderArgs {
     /// Do not outline the walls.
     #[arg(long)]
     pub no_walls: bool,
+    /// Instead of particles, draw a time-averaged field of the observables
+    /// grid from OUT/summary.json: `descent` (descent speed over the shaft
+    /// mean; the deadman is where it is below the scene's fraction) or
+    /// `age` (mean residence time so far) [needs [observe] in the scene].
+    #[arg(long, value_parser = ["descent", "age"])]
+    pub field: Option<String>,
 }
 
 /// What the pictures are coloured by.
@@ -76,6 +82,9 @@ struct SceneParts {
 }
 
 pub fn run(args: &RenderArgs) -> Result<(), String> {
+    if let Some(field) = &args.field {
+        return draw_observed_field(args, field);
+    }
     let out = args.out.as_path();
     if !out.join("particles.pvd").is_file() && !out.join("particles").is_dir() {
         return Err(format!(
@@ -472,4 +481,96 @@ fn build_parts(text: &str, file: &str, base: &Path, no_walls: bool) -> Result<Sc
         walls,
         materials,
     })
+}
+
+/// Draws a field of the observables grid (`summary.json`,
+/// `observables.observe`) as OUT/pictures/field-<name>.png.
+fn draw_observed_field(args: &RenderArgs, name: &str) -> Result<(), String> {
+    use hoogoven_fullsim::render::{FieldView, render_field_png};
+    let path = args.out.join("summary.json");
+    let text = std::fs::read_to_string(&path)
+        .map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+    let summary: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    let obs = summary.pointer("/observables/observe").ok_or_else(|| {
+        format!(
+            "{}: no observables.observe (the scene has no [observe])",
+            path.display()
+        )
+    })?;
+    let grid = obs.get("grid").ok_or_else(|| {
+        format!(
+            "{}: observables.observe.grid missing (a run of an older hoogoven)",
+            path.display()
+        )
+    })?;
+    let num = |v: &serde_json::Value, k: &str| {
+        v.get(k)
+            .and_then(serde_json::Value::as_f64)
+            .ok_or_else(|| format!("{}: observables.observe.{k} missing", path.display()))
+    };
+    let nr = num(grid, "nr")? as usize;
+    let nz = num(grid, "nz")? as usize;
+    let (r_max, z0, z1) = (
+        num(grid, "r_max_m")?,
+        num(grid, "z_min_m")?,
+        num(grid, "z_max_m")?,
+    );
+    let key = if name == "descent" {
+        "descent_field_m_per_s"
+    } else {
+        "age_field_s"
+    };
+    let raw: Vec<f64> = obs
+        .get(key)
+        .and_then(serde_json::Value::as_array)
+        .ok_or_else(|| format!("{}: observables.observe.{key} missing", path.display()))?
+        .iter()
+        .map(|v| v.as_f64().unwrap_or(f64::NAN))
+        .collect();
+    if raw.len() != nr * nz {
+        return Err(format!(
+            "{}: {key} has {} values for a {nr} x {nz} grid",
+            path.display(),
+            raw.len()
+        ));
+    }
+    let (values, label) = if name == "descent" {
+        let shaft = num(obs, "shaft_mean_descent_m_per_s")?;
+        (
+            raw.iter().map(|v| v / shaft).collect::<Vec<f64>>(),
+            format!(
+                "descent speed / shaft mean [-] (deadman below {})",
+                obs.get("deadman_fraction")
+                    .and_then(serde_json::Value::as_f64)
+                    .unwrap_or(f64::NAN)
+            ),
+        )
+    } else {
+        (raw, "mean residence time so far [s]".to_string())
+    };
+    let mut view = FieldView::new(nr, nz, Bounds::new([0.0, r_max], [z0, z1]), &values, &label);
+    view.width_px = args.width;
+    if name == "descent" {
+        view.range = ScalarRange::Given(0.0, 1.5);
+    }
+    view.overlay.title = format!(
+        "{}: {name} field",
+        summary
+            .get("scene")
+            .and_then(serde_json::Value::as_str)
+            .unwrap_or("run")
+    );
+    view.overlay.lines = vec![format!(
+        "time-averaged from {} s; radius from the axis",
+        obs.get("average_from_s")
+            .and_then(serde_json::Value::as_f64)
+            .unwrap_or(0.0)
+    )];
+    let dir = args.out.join("pictures");
+    std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let file = dir.join(format!("field-{name}.png"));
+    render_field_png(&file, &view).map_err(|e| format!("{}: {e}", file.display()))?;
+    eprintln!("wrote {}", file.display());
+    Ok(())
 }

@@ -91,6 +91,7 @@ pub fn run(
         range: None,
         scene: scene.map(Path::to_path_buf),
         no_walls: false,
+        field: None,
     };
     let mut drawn = Vec::new();
     for (colour, last) in [
@@ -106,6 +107,15 @@ pub fn run(
                 eprintln!("warning: no {colour} picture drawn: {e}")
             }
             Err(_) => {}
+        }
+    }
+    let field = |name: &str| crate::render::RenderArgs {
+        field: Some(name.into()),
+        ..picture("tag", true)
+    };
+    for name in ["descent", "age"] {
+        if crate::render::run(&field(name)).is_ok() {
+            drawn.push(name);
         }
     }
     if !drawn.is_empty() {
