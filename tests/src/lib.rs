@@ -242,3 +242,134 @@ pub fn surface_profile(
         })
         .collect()
 }
+
+/// Energies of a world [J]: kinetic (translation and rotation; clumps as
+/// rigid bodies) and potential in the world's gravity, measured from the
+/// plane through the origin normal to gravity.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Energies {
+    pub kinetic: f64,
+    pub potential: f64,
+}
+
+/// Kinetic and potential energy of every owned sphere and body.
+pub fn energies(world: &World) -> Energies {
+    let p = &world.particles;
+    let g = world.gravity;
+    let mut e = Energies::default();
+    for i in 0..p.owned() {
+        if p.body[i] != NO_BODY {
+            continue;
+        }
+        let m = p.mass[i];
+        let inertia = 0.4 * m * p.radius[i] * p.radius[i];
+        e.kinetic += 0.5 * m * p.vel[i].norm_squared() + 0.5 * inertia * p.omega[i].norm_squared();
+        e.potential -= m * g.dot(&p.pos[i]);
+    }
+    let b = &world.bodies;
+    for k in 0..b.len() {
+        e.kinetic += b.kinetic_energy(k);
+        e.potential -= b.mass[k] * g.dot(&b.pos[k]);
+    }
+    e
+}
+
+/// Largest speed of an owned sphere [m/s].
+pub fn max_speed(world: &World) -> f64 {
+    let p = &world.particles;
+    (0..p.owned()).map(|i| p.vel[i].norm()).fold(0.0, f64::max)
+}
+
+/// Whether every kinematic column of every owned sphere and body is finite.
+pub fn all_finite(world: &World) -> bool {
+    let p = &world.particles;
+    let v3 = |v: &Vec3| v.iter().all(|c| c.is_finite());
+    (0..p.owned()).all(|i| v3(&p.pos[i]) && v3(&p.vel[i]) && v3(&p.omega[i]))
+        && (0..world.bodies.len()).all(|k| {
+            v3(&world.bodies.pos[k])
+                && v3(&world.bodies.vel[k])
+                && v3(&world.bodies.ang_mom[k])
+                && world.bodies.quat[k]
+                    .quaternion()
+                    .coords
+                    .iter()
+                    .all(|c| c.is_finite())
+        })
+}
+
+/// What a stability run saw, step by step.
+#[derive(Clone, Debug, Default)]
+pub struct Watch {
+    /// Total energy (kinetic + potential + elastic normal) at the start [J].
+    pub total_start: f64,
+    /// Largest total energy seen [J].
+    pub total_max: f64,
+    /// Total energy at the end [J].
+    pub total_end: f64,
+    /// Largest kinetic energy seen [J].
+    pub kinetic_max: f64,
+    /// Kinetic energy at the end [J].
+    pub kinetic_end: f64,
+    /// Largest overlap / smaller radius over every contact and step [-].
+    pub overlap_max: f64,
+    /// Largest sphere speed seen [m/s].
+    pub speed_max: f64,
+    /// Largest | |q| - 1 | of a clump seen [-].
+    pub quat_error_max: f64,
+    /// Whether everything stayed finite.
+    pub finite: bool,
+    pub steps: u64,
+}
+
+/// Runs `steps` steps and watches energies, overlap, speed, |q| and
+/// finiteness after every step (`check_every` steps for the speed and the
+/// finiteness, which cost a pass over the spheres); `each` sees the
+/// simulation after every step. Returns the anomaly that stopped the run,
+/// if any, with what was seen until then.
+pub fn watch(
+    sim: &mut Simulation,
+    steps: u64,
+    check_every: u64,
+    mut each: impl FnMut(&Simulation),
+) -> (Watch, Option<hoogoven_fullsim::effects::Anomaly>) {
+    let total = |sim: &Simulation| {
+        let e = energies(&sim.world);
+        (
+            e.kinetic + e.potential + sim.stats.elastic_energy,
+            e.kinetic,
+        )
+    };
+    let (t0, k0) = total(sim);
+    let mut w = Watch {
+        total_start: t0,
+        total_max: t0,
+        total_end: t0,
+        kinetic_max: k0,
+        kinetic_end: k0,
+        finite: all_finite(&sim.world),
+        ..Default::default()
+    };
+    for s in 0..steps {
+        if let Err(a) = sim.run_steps(1) {
+            w.finite &= all_finite(&sim.world);
+            return (w, Some(a));
+        }
+        w.steps += 1;
+        let (t, k) = total(sim);
+        w.total_max = w.total_max.max(t);
+        w.total_end = t;
+        w.kinetic_max = w.kinetic_max.max(k);
+        w.kinetic_end = k;
+        w.overlap_max = w.overlap_max.max(sim.stats.max_overlap_ratio);
+        let b = &sim.world.bodies;
+        for q in &b.quat {
+            w.quat_error_max = w.quat_error_max.max((q.quaternion().norm() - 1.0).abs());
+        }
+        if (s + 1) % check_every.max(1) == 0 || s + 1 == steps {
+            w.speed_max = w.speed_max.max(max_speed(&sim.world));
+            w.finite &= all_finite(&sim.world) && t.is_finite();
+        }
+        each(sim);
+    }
+    (w, None)
+}
