@@ -35,7 +35,7 @@ mod slice;
 mod view;
 mod walls;
 
-pub use canvas::{HAlign, Image, VAlign};
+pub use canvas::{Canvas, HAlign, Image, VAlign};
 pub use colour::{ColourMap, Rgb, ScalarRange};
 pub use field::{Arrows, FieldView, render_field};
 pub use figure::{ColourBar, LegendEntry, Picture, ScaleBar};
