@@ -142,6 +142,7 @@ viscosity = 1.8e-5
 gravity = false
 max_iterations = 4000
 tolerance = 1e-11
+drag_refresh = 1
 relax_velocity = 0.8
 relax_pressure = 1.0
 [[gas.inlets]]
@@ -341,8 +342,8 @@ const FLUID_BED: &str = r#"
 name = "fluidised-bed"
 seed = 5
 [run]
-end_time = 0.9
-dt_fraction = 0.2
+end_time = 1.0
+dt = 5e-5
 threads = 1
 [contact]
 rolling = "none"
@@ -366,27 +367,29 @@ material = "bead"
 point = [0, 0, 0]
 normal = [0, 0, 1]
 [periodic]
-x = [0.0, 0.04]
-y = [0.0, 0.04]
+x = [0.0, 0.02]
+y = [0.0, 0.02]
 [[insert]]
 template = "bead"
 method = "lattice"
-count = 600
+count = 550
 min = [0.0, 0.0, 0.0]
-max = [0.04, 0.04, 0.15]
+max = [0.02, 0.02, 0.4]
+[output]
+checkpoint_every = 2000
 [gas]
-cells = [2, 2, 10]
+cells = [1, 1, 40]
 min = [0.0, 0.0, 0.0]
-max = [0.04, 0.04, 0.2]
+max = [0.02, 0.02, 0.4]
 density = 1.2
 viscosity = 1.8e-5
 every = 20
-start = 0.3
+start = 0.4
 ramp = 0.1
 [[gas.inlets]]
 name = "distributor"
 min = [0.0, 0.0, -0.001]
-max = [0.04, 0.04, 0.001]
+max = [0.02, 0.02, 0.001]
 velocity = U_IN
 "#;
 
@@ -407,17 +410,25 @@ fn ergun_umf(rho_g: f64, mu: f64, eps: f64, d: f64, rho_p: f64) -> f64 {
     0.5 * (lo + hi)
 }
 
-/// Runs the bead bed with inlet velocity `u` [m/s]; returns the settled
-/// porosity, the mean ratio of summed drag to bed weight over 0.6-0.9 s, and
-/// the mean centre height before the gas and at the end [m].
-fn fluidise(u: Option<f64>, eps_known: Option<f64>) -> (f64, f64, f64, f64) {
+/// The bead bed after 0.4 s of settling (saved at `ckpt` by the first
+/// call, loaded by the next), with inlet velocity `u` [m/s]. Returns the
+/// settled porosity (spheres centred in z = 0.03..0.12 m), and, when `run`,
+/// the mean ratio of summed drag to bed weight over 0.7-1.0 s and the mean
+/// centre height before the gas and at the end [m].
+fn fluidise(u: f64, ckpt: &std::path::Path, run: bool) -> (f64, f64, f64, f64) {
+    use hoogoven_fullsim::io::{load_checkpoint, save_checkpoint};
     use hoogoven_fullsim::scene::build_scene;
-    let text = FLUID_BED.replace("U_IN", &format!("{}", u.unwrap_or(0.0)));
+    let text = FLUID_BED.replace("U_IN", &format!("{u}"));
     let spec = parse_scene(&text, "fluid.toml").unwrap();
     let mut b = build_scene(spec, "fluid.toml", std::path::Path::new("."), Some(1)).unwrap();
     let dt = b.derived.dt;
-    let settle = (0.3 / dt).round() as u64;
-    b.sim.run_steps(settle).unwrap();
+    let settle = (0.4 / dt).round() as u64;
+    if ckpt.exists() {
+        load_checkpoint(ckpt, &mut b.sim, "fluid").unwrap();
+    } else {
+        b.sim.run_steps(settle).unwrap();
+        save_checkpoint(ckpt, &b.sim, "fluid").unwrap();
+    }
     let p = &b.sim.world.particles;
     let n = p.owned();
     let mean_z = |p: &hoogoven_fullsim::particles::ParticleSet| {
@@ -425,14 +436,14 @@ fn fluidise(u: Option<f64>, eps_known: Option<f64>) -> (f64, f64, f64, f64) {
     };
     let z0 = mean_z(p);
     let band: f64 = (0..n)
-        .filter(|&i| p.pos[i].z > 0.01 && p.pos[i].z < 0.03)
+        .filter(|&i| p.pos[i].z > 0.03 && p.pos[i].z < 0.12)
         .map(|i| std::f64::consts::FRAC_PI_6 * (2.0 * p.radius[i]).powi(3))
         .sum();
-    let eps = eps_known.unwrap_or(1.0 - band / (0.04 * 0.04 * 0.02));
-    let weight: f64 = (0..n).map(|i| p.mass[i] * 9.81).sum();
-    if u.is_none() {
+    let eps = 1.0 - band / (0.02 * 0.02 * 0.09);
+    if !run {
         return (eps, 0.0, z0, z0);
     }
+    let weight: f64 = (0..n).map(|i| p.mass[i] * 9.81).sum();
     let gas = b
         .sim
         .effect_names()
@@ -442,7 +453,7 @@ fn fluidise(u: Option<f64>, eps_known: Option<f64>) -> (f64, f64, f64, f64) {
     b.sim.run_steps((0.3 / dt).round() as u64).unwrap();
     let (mut sum, mut k) = (0.0, 0.0);
     let chunk = 20;
-    let end = (0.9 / dt).round() as u64;
+    let end = (1.0 / dt).round() as u64;
     while b.sim.clock.step + chunk <= end {
         b.sim.run_steps(chunk).unwrap();
         let r = b.sim.effects()[gas].report();
@@ -453,18 +464,23 @@ fn fluidise(u: Option<f64>, eps_known: Option<f64>) -> (f64, f64, f64, f64) {
     (eps, sum / k, z0, z1)
 }
 
-/// A bed of 5 mm beads (1000 kg/m^3) on a distributor in a periodic column
-/// fluidises near Ergun's minimum fluidisation velocity at its own
-/// porosity: at 0.75 U_mf the drag carries part of the weight (Ergun:
-/// about 0.58) and the bed stays put; at 1.3 U_mf the drag carries the
-/// weight (within 10 %) and the bed expands.
+/// A 0.15 m bed of 5 mm beads (1000 kg/m^3) on a distributor in a periodic
+/// column fluidises near Ergun's minimum fluidisation velocity at its own
+/// porosity: at 0.75 U_mf the drag carries part of the weight (Ergun: about
+/// 0.58, within 0.2) and the bed stays put; at 1.3 U_mf the drag carries
+/// the weight (within 10 %) and the bed expands.
 #[test]
 fn bed_fluidises_near_ergun_minimum_fluidisation() {
-    let (eps, _, _, _) = fluidise(None, None);
+    let dir = std::env::temp_dir().join(format!("hoogoven-fluid-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let ckpt = dir.join("settled.bin");
+    let _ = std::fs::remove_file(&ckpt);
+    let (eps, _, _, _) = fluidise(0.0, &ckpt, false);
     assert!((0.33..0.5).contains(&eps), "settled porosity {eps}");
     let umf = ergun_umf(1.2, 1.8e-5, eps, 0.005, 1000.0);
-    let (_, low, z0l, z1l) = fluidise(Some(0.75 * umf), Some(eps));
-    let (_, high, z0h, z1h) = fluidise(Some(1.3 * umf), Some(eps));
+    let (_, low, z0l, z1l) = fluidise(0.75 * umf, &ckpt, true);
+    let (_, high, z0h, z1h) = fluidise(1.3 * umf, &ckpt, true);
+    let _ = std::fs::remove_dir_all(&dir);
     eprintln!(
         "fluidisation: eps {eps:.3}, U_mf {umf:.3} m/s; 0.75 U_mf: drag/weight {low:.3}, mean z {z0l:.4} -> {z1l:.4}; 1.3 U_mf: {high:.3}, {z0h:.4} -> {z1h:.4}"
     );
@@ -482,4 +498,103 @@ fn bed_fluidises_near_ergun_minimum_fluidisation() {
         z1h > 1.05 * z0h,
         "the fluidised bed did not expand: {z0h} -> {z1h}"
     );
+}
+
+/// The Case III and Case IV scenes with gas build: the grid has fluid cells,
+/// every inlet selects faces, and the gas uses the study's settings (CO,
+/// one gas step per 50 DEM steps, Di Felice Model B).
+#[test]
+fn case_iii_and_iv_gas_scenes_build() {
+    use hoogoven_fullsim::scene::build_scene;
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes");
+    for name in [
+        "case-iii-ebf-slot-20ms.toml",
+        "case-iii-ebf-slot-40ms.toml",
+        "case-iv-charging-gas.toml",
+        "reduced/case-iii-ebf-slot-20ms.toml",
+        "reduced/case-iii-ebf-slot-40ms.toml",
+        "reduced/case-iv-charging-gas.toml",
+    ] {
+        let path = root.join(name);
+        let text = std::fs::read_to_string(&path).unwrap();
+        let spec = parse_scene(&text, name).unwrap();
+        let gas = spec.gas.clone().expect("a [gas] section");
+        assert_eq!(gas.species, "CO", "{name}");
+        assert_eq!(gas.every, 50, "{name}");
+        let b = build_scene(spec, name, path.parent().unwrap(), Some(1))
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        let names = b.sim.effect_names();
+        let k = names.iter().position(|&e| e == "gas").unwrap();
+        let r = b.sim.effects()[k].report();
+        assert!(r["grid"]["fluid_cells"].as_u64().unwrap() > 100, "{name}");
+        for inl in r["inlets"].as_array().unwrap() {
+            assert!(inl["area_m2"].as_f64().unwrap() > 0.0, "{name}: {inl}");
+        }
+    }
+    // Without gas there is no gas effect (and no cost).
+    for name in ["case-iii-ebf-slot.toml", "case-iv-charging.toml"] {
+        let path = root.join(name);
+        let spec = parse_scene(&std::fs::read_to_string(&path).unwrap(), name).unwrap();
+        assert!(spec.gas.is_none());
+        let b = build_scene(spec, name, path.parent().unwrap(), Some(1))
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(!b.sim.effect_names().contains(&"gas"), "{name}");
+    }
+}
+
+/// Resuming a gas run from a checkpoint gives the same bits as running on
+/// (gas state, drag column and observer are saved with the particles), and
+/// two threads give the same bits as one.
+#[test]
+fn gas_run_resumes_and_threads_to_the_same_bits() {
+    use hoogoven_fullsim::io::{load_checkpoint, save_checkpoint};
+    use hoogoven_fullsim::scene::build_scene;
+    let text = FLUID_BED
+        .replace("U_IN", "1.5")
+        .replace("count = 550", "count = 120")
+        .replace("start = 0.4", "start = 0.0")
+        .replace("checkpoint_every = 2000", "checkpoint_every = 300");
+    let build = |threads| {
+        let spec = parse_scene(&text, "resume.toml").unwrap();
+        build_scene(
+            spec,
+            "resume.toml",
+            std::path::Path::new("."),
+            Some(threads),
+        )
+        .unwrap()
+    };
+    let dir = std::env::temp_dir().join(format!("hoogoven-gas-resume-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let ckpt = dir.join("c.bin");
+    let mut a = build(1);
+    a.sim.run_steps(300).unwrap();
+    save_checkpoint(&ckpt, &a.sim, "resume").unwrap();
+    a.sim.run_steps(300).unwrap();
+    let mut b = build(1);
+    load_checkpoint(&ckpt, &mut b.sim, "resume").unwrap();
+    b.sim.run_steps(300).unwrap();
+    let mut c = build(2);
+    c.sim.run_steps(600).unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    let bits = |s: &hoogoven_fullsim::sim::Simulation| -> Vec<u64> {
+        let p = &s.world.particles;
+        (0..p.owned())
+            .flat_map(|i| [p.pos[i].x, p.pos[i].y, p.pos[i].z, p.vel[i].z])
+            .map(f64::to_bits)
+            .collect()
+    };
+    let gas = a
+        .sim
+        .effect_names()
+        .iter()
+        .position(|&e| e == "gas")
+        .unwrap();
+    let drag = |s: &hoogoven_fullsim::sim::Simulation| {
+        s.effects()[gas].report()["drag_on_particles_n"].clone()
+    };
+    assert!(drag(&a.sim)[2].as_f64().unwrap() > 0.0, "the gas must act");
+    assert_eq!(bits(&a.sim), bits(&b.sim), "resumed run differs");
+    assert_eq!(drag(&a.sim), drag(&b.sim));
+    assert_eq!(bits(&a.sim), bits(&c.sim), "two threads differ");
 }

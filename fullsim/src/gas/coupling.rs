@@ -46,6 +46,7 @@ pub struct Coupling {
     pub clamped_cells: usize,
     solid: Vec<f64>,
     pos: Vec<Vec3>,
+    cell_u: Vec<[f64; 3]>,
 }
 
 impl Coupling {
@@ -124,15 +125,23 @@ impl Coupling {
         self.solid.iter().sum()
     }
 
-    /// Gas velocity at sphere `s` through its stencil [m/s].
+    /// Gas velocity at sphere `s` through its stencil, from the cell
+    /// velocities `cell_u` [m/s].
     #[inline]
-    pub fn gas_velocity(&self, solver: &GasSolver, s: usize) -> Vec3 {
+    pub fn gas_velocity(&self, cell_u: &[[f64; 3]], s: usize) -> Vec3 {
         let mut u = Vec3::zeros();
         for k in self.stencils.range(s) {
-            let c = solver.cell_velocity(self.stencils.cell[k] as usize);
+            let c = cell_u[self.stencils.cell[k] as usize];
             u += Vec3::from(c) * self.stencils.weight[k];
         }
         u
+    }
+
+    /// Interstitial velocity of every cell into `self.cell_u` [m/s].
+    fn cache_cell_velocities(&mut self, solver: &GasSolver) {
+        self.cell_u.clear();
+        self.cell_u
+            .extend((0..solver.grid.cells()).map(|c| solver.cell_velocity(c)));
     }
 
     /// Recomputes every sphere's `beta_p` from the current gas velocity and
@@ -145,6 +154,7 @@ impl Coupling {
         let cells = solver.grid.cells();
         let mut b = std::mem::take(&mut solver.state.drag_b);
         let mut bv = std::mem::take(&mut solver.state.drag_bv);
+        self.cache_cell_velocities(solver);
         b.clear();
         b.resize(cells, 0.0);
         bv.clear();
@@ -154,7 +164,7 @@ impl Coupling {
                 self.beta[s] = 0.0;
                 continue;
             }
-            let u = self.gas_velocity(solver, s);
+            let u = self.gas_velocity(&self.cell_u, s);
             let v = p.vel[s];
             let slip = (u - v).norm();
             let beta = particle_drag_coefficient(
@@ -184,12 +194,13 @@ impl Coupling {
     /// `beta_p` of the last update [N]; returns their sum [N].
     pub fn update_forces(&mut self, world: &World, solver: &GasSolver) -> Vec3 {
         let p = &world.particles;
+        self.cache_cell_velocities(solver);
         let mut total = Vec3::zeros();
         for s in 0..self.beta.len() {
             let f = if self.stencils.range(s).is_empty() {
                 Vec3::zeros()
             } else {
-                (self.gas_velocity(solver, s) - p.vel[s]) * self.beta[s]
+                (self.gas_velocity(&self.cell_u, s) - p.vel[s]) * self.beta[s]
             };
             self.force[s] = f;
             total += f;

@@ -73,6 +73,8 @@ pub struct GasEffect {
     pub ramp: f64,
     pub max_iterations: usize,
     pub tolerance: f64,
+    /// Outer iterations between refreshes of the drag coefficients.
+    pub drag_refresh: usize,
     pub observer: GasObserver,
     pub timers: GasTimers,
     pub gas_steps: u64,
@@ -121,10 +123,12 @@ impl GasEffect {
         let mut iters = 0;
         let mut converged = false;
         for it in 0..self.max_iterations {
-            let t = Instant::now();
-            self.coupling
-                .update_drag(world, &mut self.solver, &self.cparams);
-            self.timers.drag += t.elapsed();
+            if it % self.drag_refresh == 0 {
+                let t = Instant::now();
+                self.coupling
+                    .update_drag(world, &mut self.solver, &self.cparams);
+                self.timers.drag += t.elapsed();
+            }
             let t = Instant::now();
             let res = self.solver.outer_iteration(self.dt_gas);
             self.timers.solve += t.elapsed();
@@ -479,6 +483,13 @@ pub fn build_gas(
             "must be from 1 to 10000",
         ));
     }
+    if gas.drag_refresh == 0 {
+        return Err(err(
+            "drag_refresh",
+            "0".into(),
+            "must be at least 1 (outer iterations between drag refreshes)",
+        ));
+    }
     if !(gas.tolerance > 0.0 && gas.tolerance < 1.0) {
         return Err(err(
             "tolerance",
@@ -679,6 +690,7 @@ pub fn build_gas(
         ramp: gas.ramp,
         max_iterations: gas.max_iterations,
         tolerance: gas.tolerance,
+        drag_refresh: gas.drag_refresh,
         observer,
         timers: GasTimers::default(),
         gas_steps: 0,

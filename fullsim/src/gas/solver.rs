@@ -98,6 +98,16 @@ pub struct GasSolver {
 
 const NONE: u32 = u32::MAX;
 
+/// The pressure correction is solved to this fraction of its initial
+/// residual per outer iteration (the outer iterations drive the mass
+/// residual itself down; solving each correction exactly costs more than
+/// the outer iterations it saves).
+// PERF: 1e-8 -> 1e-3 took the gas solve of the study's grid from about
+// 18 to 2 ms per outer iteration (`hoogoven bench scenes/bench/case-iii-gas.toml`).
+const CG_RELATIVE_TOLERANCE: f64 = 1e-3;
+/// Iteration cap of the pressure-correction solve.
+const CG_MAX_ITERATIONS: usize = 500;
+
 impl GasSolver {
     pub fn new(grid: GasGrid, params: GasParams, inlets: usize) -> GasSolver {
         let cells = grid.cells();
@@ -506,7 +516,7 @@ impl GasSolver {
         let mut rz: f64 = r.iter().zip(&z).map(|(a, b)| a * b).sum();
         let r0: f64 = r.iter().map(|x| x * x).sum::<f64>().sqrt();
         if r0 > 0.0 {
-            for _ in 0..(4 * cells).max(200) {
+            for _ in 0..CG_MAX_ITERATIONS {
                 apply(&pdir, &mut q);
                 let pq: f64 = pdir.iter().zip(&q).map(|(a, b)| a * b).sum();
                 if pq <= 0.0 || !pq.is_finite() {
@@ -518,7 +528,7 @@ impl GasSolver {
                     r[c] -= alpha * q[c];
                 }
                 let rn: f64 = r.iter().map(|x| x * x).sum::<f64>().sqrt();
-                if rn <= 1e-10 * r0 {
+                if rn <= CG_RELATIVE_TOLERANCE * r0 {
                     break;
                 }
                 for c in 0..cells {

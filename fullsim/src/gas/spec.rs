@@ -57,8 +57,12 @@ pub struct GasSpec {
     /// Which side of the box is the pressure outlet: "+z" (top) by default.
     #[serde(default = "default_outlet")]
     pub outlet: String,
-    /// Gas weight `eps rho g` in the momentum equation.
-    #[serde(default = "yes")]
+    /// Gas weight `eps rho g` in the momentum equation. Off by default: the
+    /// gas head is about 11 Pa/m against bed gradients of kPa/m, and with
+    /// Model B (the whole pressure gradient on the gas) a porosity varying
+    /// across the bed turns it into a spurious circulation (about 0.07 m/s
+    /// in the Case III bed with no blast).
+    #[serde(default)]
     pub gravity: bool,
     /// SIMPLE outer iterations per gas step, at most.
     #[serde(default = "default_iterations")]
@@ -67,6 +71,12 @@ pub struct GasSpec {
     /// inflow (and the velocity change below it relative to the inlet speed).
     #[serde(default = "default_tolerance")]
     pub tolerance: f64,
+    /// Outer iterations between refreshes of the drag coefficients
+    /// `beta_p` from the latest gas velocity (1: every iteration, a fully
+    /// converged Picard drag; the default refreshes at the first iteration
+    /// of a step and every 10th after it).
+    #[serde(default = "default_drag_refresh")]
+    pub drag_refresh: usize,
     /// Under-relaxation of velocity and pressure.
     #[serde(default = "default_relax_u")]
     pub relax_velocity: f64,
@@ -156,14 +166,14 @@ fn default_walls() -> String {
 fn default_outlet() -> String {
     "+z".into()
 }
-fn yes() -> bool {
-    true
-}
 fn default_iterations() -> usize {
     30
 }
 fn default_tolerance() -> f64 {
     1e-4
+}
+fn default_drag_refresh() -> usize {
+    10
 }
 fn default_relax_u() -> f64 {
     0.7
