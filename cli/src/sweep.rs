@@ -80,6 +80,9 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
         if tasks == 0 {
             return Err("--slurm-tasks 0: at least one task".into());
         }
+        // Slurm writes the tasks' logs into OUT: it must exist at submission.
+        std::fs::create_dir_all(out)
+            .map_err(|e| format!("{}: cannot create the sweep folder: {e}", out.display()))?;
         let text = engine::slurm_script(plan_path, out, &plan.spec.sweep.name, tasks);
         hoogoven_fullsim::io::write_atomic(script, text.as_bytes()).map_err(|e| e.to_string())?;
         eprintln!(

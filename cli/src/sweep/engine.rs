@@ -461,9 +461,18 @@ impl Plan {
             base_text,
             integer,
         };
-        // Fixed overrides and the first run's scene must make a valid scene.
+        // Fixed overrides and the first run's scene must make a valid scene
+        // (built once here, so a bad plan fails before any run starts).
         let first = plan.runs()?;
-        plan.scene_text(&first[0])?;
+        let text = plan.scene_text(&first[0])?;
+        let name = format!("{} ({})", plan.base_path.display(), first[0].id);
+        let spec = parse_scene(&text, &name).map_err(|e| e.to_string())?;
+        let base = plan
+            .base_path
+            .parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_default();
+        build_scene(spec, &name, &base, Some(1)).map_err(|e| e.to_string())?;
         Ok(plan)
     }
 
