@@ -342,12 +342,14 @@ def case1(variant, reduced):
         height, half = 0.925, 0.1375
         # Vertical throat (top 0.125 m), sloping shaft widening to a 0.19 m
         # half-width belly at 0.35 m, vertical down to the bottom (chosen).
-        prof = [[0.19, 0.0], [0.19, 0.35], [half, 0.80], [half, height]]
+        prof = [[0.19, 0.0], [0.19, 0.35], [half, 0.80], [half, height + 0.3]]
         g, rho, nu, e, mu, mur, dt_s = 3e8, 2500.0, 0.172, 0.0001, 0.4, 0.1, 2.5e-5
         layer = 1000
     else:
         height, half = 1.025, 0.1375
-        prof = [[half, 0.0], [half, height]]
+        # The walls reach 0.3 m above the top so charged layers have room
+        # to be released and fall onto the stock line.
+        prof = [[half, 0.0], [half, height + 0.3]]
         g, rho, nu, e, mu, mur, dt_s = 3e8, 2500.0, 0.172, 0.6, 0.4, 0.1, 3e-5
         layer = 750 if "spheres" in variant else 150
     if reduced:
@@ -375,7 +377,7 @@ Initial packing {count} particles, layers of {layer_n} charged when the surface 
 """
     blocks = [
         table("scene", {"name": name + ("-reduced" if reduced else ""), "description": f"Case {'Ia' if variant == 'ia' else 'Ib'} lab slot, {variant}" + (", reduced" if reduced else ""), "seed": 5}),
-        table("run", {"end_time": (4.0 if variant != "ia" else 12.0) if reduced else 30.0, "dt": round(0.25 * rayleigh(d, rho, g, nu), 8),
+        table("run", {"end_time": (5.0 if variant != "ia" else 12.0) if reduced else 4.5, "dt": round(0.25 * rayleigh(d, rho, g, nu), 8),
                       "dt_fraction": 0.25, "max_speed": 10.0, "impact_speed": 2.0}),
         table("contact", {"rolling": "epsd"}),
         table("materials", {"name": "glass", "density": rho, "shear_modulus": g, "poisson": nu}, True),
@@ -406,10 +408,19 @@ Initial packing {count} particles, layers of {layer_n} charged when the surface 
         # with these frictions.
         zo0, zo1 = 0.15, 0.15 + 0.03 * k
         blocks.append(table("walls", {"name": "sides", "kind": "profile", "mode": "slot", "material": "perspex", "points": prof}, True))
+        # The study stopped when 1230 spheres (or their volume) had left, 7 %
+        # of the bed; the outlets here draw that volume (scaled) over 2.5 s.
+        share = 1230.0 / 17300.0
+        rate = share * (count0 / k ** 2) * sphere_volume(d) / 2.5 / 2.0
+        if reduced:
+            # Reduced: four times that volume, so the few large particles'
+            # layers bend beyond their own size.
+            rate *= 4.0
         for s in (1, -1):
-            lo = [half - 1.2 * d, -0.5, zo0] if s > 0 else [-half - 0.1, -0.5, zo0]
-            hi = [half + 0.1, 0.5, zo1] if s > 0 else [-half + 1.2 * d, 0.5, zo1]
-            blocks.append(table("sinks", {"name": f"outlet-{'right' if s > 0 else 'left'}", "kind": "box", "min": lo, "max": hi, "reason": "outlet", "start": 1.0}, True))
+            lo = [half - 3.0 * d, -0.5, zo0] if s > 0 else [-half - 0.1, -0.5, zo0]
+            hi = [half + 0.1, 0.5, zo1] if s > 0 else [-half + 3.0 * d, 0.5, zo1]
+            blocks.append(table("sinks", {"name": f"outlet-{'right' if s > 0 else 'left'}", "kind": "box", "min": lo, "max": hi,
+                                          "rate": round(rate, 8), "reason": "outlet", "start": 1.5}, True))
         blocks.append(table("walls", {"name": "bottom", "kind": "plane", "material": "perspex", "point": [0, 0, 0], "normal": [0, 0, 1]}, True))
     blocks.append(table("walls", {"name": "front", "kind": "plane", "material": "perspex", "point": [0, 0, 0], "normal": [0, 1, 0]}, True))
     blocks.append(table("walls", {"name": "back", "kind": "plane", "material": "perspex", "point": [0, depth, 0], "normal": [0, -1, 0]}, True))
@@ -526,7 +537,7 @@ belly 0.75 m at 1.8-2.3 m, shaft to 0.48 m at the 6.4 m stock line.
     lines = [[[0.0, round(top - 0.075 * j, 4)], [0.7, round(top - 0.95 - 0.075 * j, 4)]] for j in range(5)]
     blocks.append("[cohesive_zone]\nmaterial = \"pellet\"\nlines = [\n%s\n]\ndiameters = %s\n" % (
         ",\n".join("  " + fmt(l) for l in lines), fmt([round(x * k, 5) for x in shrink])))
-    blocks.append(table("charging", {"stock_level": 6.4, "release_z": 6.5, "velocity": [0.0, 0.0, -0.5], "probe": [0.0, 0.4], "first_tag": tag}))
+    blocks.append(table("charging", {"stock_level": 6.2, "release_z": 6.3, "velocity": [0.0, 0.0, -0.5], "probe": [0.0, 0.4], "first_tag": tag}))
     blocks.append("[[charging.layers]]\ntemplate = \"pellet\"\nzones = [%s]\n" % fmt({"r_min": 0.12, "r_max": 0.45, "count": pel_layer}))
     blocks.append("[[charging.layers]]\ntemplate = \"coke\"\nzones = [%s]\n" % fmt({"r_min": 0.0, "r_max": 0.45, "count": coke_layer}))
     blocks.append(table("observe", {"radial": "abs_x", "r_max": 0.75, "z_min": 1.15, "z_max": 6.8, "nr": 10, "nz": 38,
