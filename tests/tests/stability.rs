@@ -1130,3 +1130,137 @@ fn long_settled_bed_energy_decays_without_creep() {
     assert!(last <= 1e-9 * pe, "not at rest: {last:.3e} J");
     assert!(creep <= 1e-3 * D, "creep {creep:.3e} m over 5e5 steps");
 }
+
+// ------------------------------------------------------------ gas
+
+/// Gas at 40 m/s next to a raceway, with cells at the porosity minimum and
+/// empty cells: a bed of 8 mm coke spheres in a walled channel (periodic
+/// in depth, one gas cell deep) with a freeboard of empty cells above it;
+/// from 0.15 s (ramped over 0.05 s) a tuyere on the left wall blows 40 m/s
+/// (superficial) into the bottom of the bed beside a raceway sink that
+/// removes coke; the porosity floor is set to 0.45 so the packed cells sit
+/// at it. Bounds: no anomaly (speeds under the run's 50 m/s limit, nothing
+/// non-finite), the gas report finite (mass residual, drag, inflow and
+/// outflow), outflow equal to inflow within 5 % at the end (steady, the
+/// gas density fixed), cells clamped at the minimum (the case is
+/// exercised), and cells with no sphere in them (the freeboard: empty
+/// cells exist). Measured: outflow = inflow to 4 digits, 11 clamped cells,
+/// drag 0.48 N upward against about 0.6 N of bed weight.
+#[test]
+fn gas_jet_at_40_m_per_s_beside_a_raceway_with_clamped_and_empty_cells() {
+    let t0 = Instant::now();
+    let (half, depth, height) = (0.06, 0.02, 0.3);
+    let d = 0.008;
+    let text = format!(
+        r#"
+[scene]
+name = "jet"
+seed = 17
+[run]
+end_time = 0.4
+threads = 1
+max_speed = 50
+[contact]
+rolling = "epsd"
+{m}
+{i}
+[[templates]]
+name = "coke"
+material = "m"
+diameter = {d}
+[[walls]]
+name = "channel"
+kind = "box"
+material = "m"
+min = [-{half}, -1, 0]
+max = [{half}, 1, {height}]
+open = ["-y", "+y", "+z"]
+[periodic]
+y = [0, {depth}]
+[[insert]]
+template = "coke"
+method = "lattice"
+count = 250
+min = [-{half}, 0, 0.0005]
+max = [{half}, {depth}, 0.2]
+[[sinks]]
+name = "raceway"
+kind = "box"
+min = [-{half}, -1, 0]
+max = [-0.03, 1, 0.04]
+materials = ["m"]
+rate = {rate:e}
+reason = "raceway"
+start = 0.15
+[gas]
+cells = [12, 1, 30]
+min = [-{half}, 0, 0]
+max = [{half}, {depth}, {height}]
+density = 1.2
+viscosity = 1.8e-5
+every = 20
+start = 0.15
+ramp = 0.05
+porosity_min = 0.45
+[[gas.inlets]]
+name = "tuyere"
+min = [-0.065, -1, 0.01]
+max = [-0.055, 1, 0.04]
+velocity = 40.0
+"#,
+        m = material("m", 1000.0, 1e7),
+        i = interaction(0.3, 0.5, 0.1),
+        rate = 20.0 * PI / 6.0 * d * d * d,
+    );
+    let mut b = build(&text, "jet.toml");
+    let steps = b.steps;
+    let (w, anomaly) = watch(&mut b.sim, steps, 50, |_| {});
+    report("gas jet", &w, t0);
+    assert!(anomaly.is_none(), "anomaly {anomaly:?}");
+    assert!(w.finite);
+    let gas = b
+        .sim
+        .effects()
+        .iter()
+        .find(|e| e.name() == "gas")
+        .expect("the gas effect")
+        .report();
+    let num = |k: &str| gas[k].as_f64().unwrap_or(f64::NAN);
+    let (inflow, outflow) = (num("inflow_kg_per_s"), num("outflow_kg_per_s"));
+    let clamped = gas["clamped_cells"].as_f64().unwrap_or(0.0);
+    let drag: Vec<f64> = (0..3)
+        .map(|k| gas["drag_on_particles_n"][k].as_f64().unwrap_or(f64::NAN))
+        .collect();
+    eprintln!(
+        "gas jet: inflow {inflow:.4e} kg/s, outflow {outflow:.4e} kg/s, residual {:.3e}, clamped cells {clamped}, drag {drag:?} N, unconverged steps {}",
+        num("last_mass_residual"),
+        gas["unconverged_steps"]
+    );
+    assert!(num("last_mass_residual").is_finite());
+    assert!(drag.iter().all(|x| x.is_finite()), "drag {drag:?}");
+    assert!(inflow.is_finite() && inflow > 0.0, "inflow {inflow}");
+    assert!(
+        (outflow.abs() - inflow).abs() <= 0.05 * inflow,
+        "outflow {outflow:.4e} vs inflow {inflow:.4e} kg/s"
+    );
+    assert!(clamped > 0.0, "no cell at the porosity minimum");
+    // Empty cells: grid cells holding no sphere centre (a longer run at
+    // 40 m/s fluidised the bed and blew spheres out through the open top,
+    // the outlet; they left the grid without trouble).
+    let p = &b.sim.world.particles;
+    let mut occupied = vec![false; 12 * 30];
+    for k in 0..p.owned() {
+        let x = p.pos[k];
+        if x.z >= 0.0 && x.z < height && x.x.abs() < half {
+            let ix = (((x.x + half) / (2.0 * half) * 12.0) as usize).min(11);
+            let iz = ((x.z / height * 30.0) as usize).min(29);
+            occupied[iz * 12 + ix] = true;
+        }
+    }
+    let empty = occupied.iter().filter(|o| !**o).count();
+    eprintln!(
+        "gas jet: {empty} of 360 cells hold no sphere, {} spheres unmapped",
+        gas["unmapped_spheres"]
+    );
+    assert!(empty > 0, "no empty cell: the case is not exercised");
+}
