@@ -321,8 +321,14 @@ Profile (not given in the study; chosen): as the geometry study.
         n = int(round({"spheres": 0.12, "bipyramid": 0.12, "cube": 0.07, "elongated": 0.05}[shape] * total * vol_slice(z0, z1) / vol_slice(0.0, 2.7)))
         blocks.append(table("insert", {"template": "particle", "method": "random", "count": n, "min": [0.0, -0.4, 1.3 * z0 + 0.6 * across],
                                        "max": [0.77, 0.4, 1.3 * z1], "tag": j}, True))
-    blocks.append(table("sinks", {"name": "outlet", "kind": "ring", "r_in": 0.50 - 3.0 * across, "r_out": 0.80, "z_min": 0.45, "z_max": 0.45 + 3.0 * across,
-                                  "reason": "outlet", "start": 1.5}, True))
+    # The outlet in the side wall: a band at the wall just above the hearth
+    # that draws the burden at a set rate (bulk descent 0.05 m/s in the
+    # belly reduced, 0.01 m/s full). An open removal region there took the
+    # whole cross-section of the narrow slice and emptied the bed.
+    belly = 0.5 * math.radians(angle) * (0.77 ** 2 - tip ** 2)
+    rate = (0.05 if reduced else 0.01) * belly * 0.6
+    blocks.append(table("sinks", {"name": "outlet", "kind": "ring", "r_in": 0.40, "r_out": 0.80, "z_min": 0.45, "z_max": 0.45 + 2.0 * across,
+                                  "rate": round(rate, 7), "reason": "outlet", "start": 1.5}, True))
     blocks.append(table("charging", {"geometry": "ring", "stock_level": 2.9, "release_z": 3.0, "velocity": [0.0, 0.0, -0.5], "probe": [0.0, 0.5], "first_tag": n_layers}))
     blocks.append("[[charging.layers]]\ntemplate = \"particle\"\nzones = [%s]\n" % fmt({"r_min": tip, "r_max": 0.56, "count": layer_n}))
     blocks.append(furnace_observe(True, 0.45, [2.0, 2.8], radial="cylindrical", average_from=15.0 if reduced else 50.0))
