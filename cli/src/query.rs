@@ -1,13 +1,60 @@
-//! `hoogoven query`: not built yet (arrives with its issue).
+//! `hoogoven query MODEL name=value ...`: one answer of a surrogate model as
+//! JSON on stdout (outputs with held-out errors, out-of-box flags).
+//!
+//! Owns: arguments and printing. Must not: evaluate anything itself (that is
+//! `hoogoven_rom::Model::query`).
+
+use std::path::PathBuf;
+
+use hoogoven_rom::json::{answer_json, model_summary_json, params_from_assignments, read_model};
 
 /// Arguments of `hoogoven query`.
 #[derive(clap::Args)]
+#[command(
+    long_about = "Ask a surrogate model (from `hoogoven fit`) for its outputs at one operating point. \
+Give every parameter as name=value (in the units of the dataset); the answer is JSON: each output's \
+value (a number, or an array for a profile) with its held-out RMSE, and whether the point lies inside \
+the training box. Outside the box the model answers at the nearest point of the box and says, per \
+parameter, how far out the query was in box widths (out_of_box); it never extrapolates silently.\n\n\
+`hoogoven query MODEL --describe` lists the parameters with their box, and the outputs.",
+    after_help = "Examples:\n  hoogoven query models/ebf.hgm --describe\n  \
+hoogoven query models/ebf.hgm raceway_rate=0.0015 ore_coke=3.0"
+)]
 pub struct QueryArgs {
-    /// Arguments (not yet defined).
-    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
-    pub rest: Vec<String>,
+    /// Model file (from `hoogoven fit`).
+    pub model: PathBuf,
+    /// One name=value per parameter.
+    pub assignments: Vec<String>,
+    /// Print the model's parameters (with the training box), outputs and provenance instead.
+    #[arg(long)]
+    pub describe: bool,
+    /// Compact JSON on one line.
+    #[arg(long)]
+    pub compact: bool,
 }
 
-pub fn run(_args: &QueryArgs) -> Result<(), String> {
-    Err("hoogoven query is not built yet".into())
+pub fn run(args: &QueryArgs) -> Result<(), String> {
+    let model = read_model(&args.model)?;
+    let value = if args.describe {
+        model_summary_json(&model)
+    } else {
+        let params = params_from_assignments(&model, &args.assignments)?;
+        let answer = model.query(&params).map_err(|e| e.to_string())?;
+        if !answer.inside() {
+            eprintln!(
+                "warning: the query is outside the training box (up to {:.3} box widths); \
+                 values are those at the nearest point of the box",
+                answer.max_out_of_box()
+            );
+        }
+        answer_json(&model, &params, &answer)
+    };
+    let text = if args.compact {
+        serde_json::to_string(&value)
+    } else {
+        serde_json::to_string_pretty(&value)
+    }
+    .map_err(|e| e.to_string())?;
+    println!("{text}");
+    Ok(())
 }

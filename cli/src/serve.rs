@@ -1,13 +1,81 @@
-//! `hoogoven serve`: not built yet (arrives with its issue).
+//! `hoogoven serve MODEL [--addr 127.0.0.1:8077]`: a surrogate model as JSON
+//! over HTTP for plant software (`POST /query`, `GET /health`, `GET /model`).
+//!
+//! Owns: arguments, the loopback-by-default rule, start-up messages. Must
+//! not: parse HTTP or evaluate anything itself (that is
+//! `hoogoven_rom::serve`).
+
+use std::net::{SocketAddr, TcpListener};
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::Duration;
+
+use hoogoven_rom::json::read_model;
+use hoogoven_rom::serve::{ServeLimits, serve};
 
 /// Arguments of `hoogoven serve`.
 #[derive(clap::Args)]
+#[command(
+    long_about = "Serve a surrogate model (from `hoogoven fit`) as JSON over HTTP.\n\n\
+Endpoints:\n  POST /query   body {\"params\": {\"name\": value, ...}} -> outputs with held-out errors and \
+out-of-box flags (as `hoogoven query`)\n  GET /health   -> {\"status\": \"ok\", ...}\n  GET /model    -> \
+parameters with the training box, outputs, held-out errors, provenance\n\n\
+Binds loopback (127.0.0.1) unless --allow-remote is given. One request per connection; requests over \
+--max-body bytes get 413, slow clients 408 after --timeout seconds, bad parameters 422 with the reason.",
+    after_help = "Example:\n  hoogoven serve models/ebf.hgm --addr 127.0.0.1:8077 &\n  \
+curl -s -X POST localhost:8077/query -d '{\"params\": {\"raceway_rate\": 0.0015, \"ore_coke\": 3}}'"
+)]
 pub struct ServeArgs {
-    /// Arguments (not yet defined).
-    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
-    pub rest: Vec<String>,
+    /// Model file (from `hoogoven fit`).
+    pub model: PathBuf,
+    /// Address to listen on (port 0 picks a free port, printed at start).
+    #[arg(long, default_value = "127.0.0.1:8077")]
+    pub addr: SocketAddr,
+    /// Allow a non-loopback address (the server has no authentication).
+    #[arg(long)]
+    pub allow_remote: bool,
+    /// Largest request body [bytes].
+    #[arg(long, default_value_t = 16 * 1024)]
+    pub max_body: usize,
+    /// Read/write timeout per connection [s].
+    #[arg(long, default_value_t = 5.0)]
+    pub timeout: f64,
+    /// Most connections handled at once.
+    #[arg(long, default_value_t = 32)]
+    pub max_connections: usize,
+    /// Stop after this many requests (for scripts and tests).
+    #[arg(long)]
+    pub max_requests: Option<usize>,
 }
 
-pub fn run(_args: &ServeArgs) -> Result<(), String> {
-    Err("hoogoven serve is not built yet".into())
+pub fn run(args: &ServeArgs) -> Result<(), String> {
+    if !args.addr.ip().is_loopback() && !args.allow_remote {
+        return Err(format!(
+            "--addr {}: not a loopback address; the server has no authentication, so pass \
+             --allow-remote to expose it beyond this machine",
+            args.addr
+        ));
+    }
+    if !(args.timeout > 0.0 && args.timeout.is_finite()) {
+        return Err(format!(
+            "--timeout {}: must be a positive number of seconds",
+            args.timeout
+        ));
+    }
+    let model = read_model(&args.model)?;
+    let listener = TcpListener::bind(args.addr)
+        .map_err(|e| format!("--addr {}: cannot listen: {e}", args.addr))?;
+    let local = listener.local_addr().map_err(|e| e.to_string())?;
+    eprintln!(
+        "serving {} on http://{local} (POST /query, GET /health, GET /model)",
+        args.model.display()
+    );
+    let limits = ServeLimits {
+        max_body_bytes: args.max_body,
+        timeout: Duration::from_secs_f64(args.timeout),
+        max_connections: args.max_connections.max(1),
+        max_requests: args.max_requests,
+        ..ServeLimits::default()
+    };
+    serve(Arc::new(model), listener, limits).map_err(|e| format!("server stopped: {e}"))
 }

@@ -86,3 +86,25 @@ pub extern "C" fn nostd_check_shrinking_core(temperature: f64) -> f64 {
 pub extern "C" fn nostd_check_hertz(overlap: f64) -> f64 {
     hoogoven_core::contact::hertz_normal_force(5.333e7, 2.5e-3, overlap)
 }
+
+/// Parses a surrogate model file and answers one query with the `no_std`
+/// evaluator; returns the first value, or NaN when the file or query is
+/// refused.
+#[unsafe(no_mangle)]
+pub extern "C" fn nostd_check_rom_query(bytes: *const u8, len: usize, x: f64) -> f64 {
+    if bytes.is_null() {
+        return f64::NAN;
+    }
+    // SAFETY: the caller passes `len` readable bytes.
+    #[allow(unsafe_code)]
+    let slice = unsafe { core::slice::from_raw_parts(bytes, len) };
+    let Ok(model) = hoogoven_rom::Model::from_bytes(slice) else {
+        return f64::NAN;
+    };
+    let mut answer = hoogoven_rom::Answer::EMPTY;
+    let params = [x; hoogoven_rom::model::MAX_PARAMS];
+    match model.query_into(&params[..model.params.len()], &mut answer) {
+        Ok(()) => answer.values().first().copied().unwrap_or(f64::NAN),
+        Err(_) => f64::NAN,
+    }
+}

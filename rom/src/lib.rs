@@ -13,5 +13,21 @@
 #[cfg(feature = "std")]
 extern crate std;
 
+#[cfg(feature = "capi")]
+pub mod capi;
 #[cfg(feature = "fit")]
 pub mod dataset;
+pub mod file;
+#[cfg(feature = "fit")]
+pub mod fit;
+#[cfg(feature = "std")]
+pub mod json;
+pub mod model;
+#[cfg(feature = "fit")]
+mod qp;
+#[cfg(feature = "serve")]
+pub mod serve;
+pub mod terms;
+
+pub use file::{FileError, FileProblem};
+pub use model::{Answer, Model, QueryError};
