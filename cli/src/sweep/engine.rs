@@ -775,6 +775,7 @@ pub fn manifest(plan: &Plan, runs: &[RunPlan]) -> Json {
         "plan": plan.file.display().to_string(),
         "plan_hash": plan.hash(),
         "plan_text": plan.text,
+        "runs_hash": runs_hash(plan, runs),
         "base_scene": plan.base_path.display().to_string(),
         "base_scene_hash": plan.base_hash(),
         "hoogoven_version": env!("CARGO_PKG_VERSION"),
@@ -785,8 +786,25 @@ pub fn manifest(plan: &Plan, runs: &[RunPlan]) -> Json {
     })
 }
 
-/// Creates `out` and its manifest, or checks that an existing one comes
-/// from the same plan and base scene.
+/// Hash (hex) of every run's id, seed and overridden scene text: two
+/// plans with the same runs_hash make the same runs (they may differ in
+/// outputs, units or comments).
+pub fn runs_hash(plan: &Plan, runs: &[RunPlan]) -> String {
+    let mut all = String::new();
+    for r in runs {
+        all.push_str(&r.id);
+        all.push('\n');
+        all.push_str(&r.seed.to_string());
+        all.push('\n');
+        all.push_str(&plan.scene_text(r).unwrap_or_else(|e| e));
+        all.push('\n');
+    }
+    scene_hash(&all)
+}
+
+/// Creates `out` and its manifest, or checks that an existing one makes
+/// the same runs (same runs_hash: a plan edited only in its outputs, units
+/// or comments continues the sweep, and the manifest takes the new plan).
 pub fn prepare(plan: &Plan, out: &Path, runs: &[RunPlan]) -> Result<(), String> {
     std::fs::create_dir_all(out.join("runs"))
         .map_err(|e| ioe(out, "create the sweep folder", e))?;
@@ -794,11 +812,16 @@ pub fn prepare(plan: &Plan, out: &Path, runs: &[RunPlan]) -> Result<(), String> 
     let m = manifest(plan, runs);
     if path.exists() {
         let old = read_json(&path)?;
+        let same_runs =
+            old.get("runs_hash").is_some() && old.get("runs_hash") == m.get("runs_hash");
         for key in ["plan_hash", "base_scene_hash"] {
+            if same_runs {
+                break;
+            }
             if old.get(key) != m.get(key) {
                 return Err(format!(
                     "{}: {key} = {}: this folder holds a sweep of another plan or base scene \
-                     (now {}); use a new --out folder",
+                     with other runs (now {}); use a new --out folder",
                     path.display(),
                     old.get(key).unwrap_or(&Json::Null),
                     m[key]
