@@ -101,33 +101,35 @@ pub fn sphere_compressive_forces(world: &World, contacts: &ContactSet) -> Vec<f6
         }
     }
     if contacts.wall_start.len() == owned + 1 {
-        let nwalls = world.walls.names.len().max(1);
-        let mut deepest = vec![0.0f64; nwalls];
+        let mut deepest = vec![(0.0, 0.0); world.walls.names.len()];
         for (i, fi) in f.iter_mut().enumerate() {
-            let r = contacts.wall_start[i] as usize..contacts.wall_start[i + 1] as usize;
-            if r.is_empty() {
-                continue;
-            }
-            deepest.iter_mut().for_each(|d| *d = 0.0);
-            for k in r {
-                let prim = contacts.wall_prim[k] as usize;
-                if let Some(pc) = world.walls.contact(prim, &p.pos[i], p.radius[i]) {
-                    let w = world.walls.prims[prim].wall as usize;
-                    let e = world
-                        .materials
-                        .pair(p.material[i], world.walls.prims[prim].material)
-                        .hm
-                        .e_star;
-                    let fw = hertz_normal_force(e, p.radius[i], pc.contact.overlap);
-                    if w < nwalls && fw > deepest[w] {
-                        deepest[w] = fw;
-                    }
-                }
-            }
-            *fi += deepest.iter().sum::<f64>();
+            deepest_wall_forces(world, contacts, i, &mut deepest);
+            *fi += deepest.iter().map(|d| d.0).sum::<f64>();
         }
     }
     f
+}
+
+/// Elastic normal force [N] and contact height [m] of sphere `i`'s deepest
+/// contact with each wall, into `out[wall]` ((0, 0) where none).
+fn deepest_wall_forces(world: &World, contacts: &ContactSet, i: usize, out: &mut [(f64, f64)]) {
+    let p = &world.particles;
+    out.iter_mut().for_each(|d| *d = (0.0, 0.0));
+    for k in contacts.wall_start[i] as usize..contacts.wall_start[i + 1] as usize {
+        let prim = contacts.wall_prim[k] as usize;
+        if let Some(pc) = world.walls.contact(prim, &p.pos[i], p.radius[i]) {
+            let w = world.walls.prims[prim].wall as usize;
+            let e = world
+                .materials
+                .pair(p.material[i], world.walls.prims[prim].material)
+                .hm
+                .e_star;
+            let fw = hertz_normal_force(e, p.radius[i], pc.contact.overlap);
+            if w < out.len() && fw > out[w].0 {
+                out[w] = (fw, pc.contact.point.z);
+            }
+        }
+    }
 }
 
 /// Wall normal force of every owned sphere's deepest contact with each
@@ -148,26 +150,7 @@ fn wall_forces_by_height(
     }
     let mut deepest: Vec<(f64, f64)> = vec![(0.0, 0.0); nwalls];
     for i in 0..owned {
-        let r = contacts.wall_start[i] as usize..contacts.wall_start[i + 1] as usize;
-        if r.is_empty() {
-            continue;
-        }
-        deepest.iter_mut().for_each(|d| *d = (0.0, 0.0));
-        for k in r {
-            let prim = contacts.wall_prim[k] as usize;
-            if let Some(pc) = world.walls.contact(prim, &p.pos[i], p.radius[i]) {
-                let w = world.walls.prims[prim].wall as usize;
-                let e = world
-                    .materials
-                    .pair(p.material[i], world.walls.prims[prim].material)
-                    .hm
-                    .e_star;
-                let fw = hertz_normal_force(e, p.radius[i], pc.contact.overlap);
-                if w < nwalls && fw > deepest[w].0 {
-                    deepest[w] = (fw, pc.contact.point.z);
-                }
-            }
-        }
+        deepest_wall_forces(world, contacts, i, &mut deepest);
         for (w, &(fw, z)) in deepest.iter().enumerate() {
             if fw > 0.0 && z >= z_min && z < z_max {
                 let iz = (((z - z_min) / (z_max - z_min)) * nz as f64) as usize;
