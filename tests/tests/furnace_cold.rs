@@ -1,0 +1,97 @@
+//! Cold-flow furnace cases of the reference study (Adema 2014, ch. 4), run
+//! from their reduced scene files in `scenes/reduced/`, checked against the
+//! study's qualitative findings as numbers (issue 4):
+//! - geometry study: the half-diameter slot, bounded by a frictionless axis
+//!   wall, grows a deadman above the tuyeres that the full-diameter slot
+//!   does not have (area ratio > 2, the deadman being the cells slower than
+//!   the scenes' `deadman_fraction` = 0.5 of the shaft mean descent);
+//! (Case Ib's "clump layers curve less at the walls" is not checked here:
+//! the reduced clump bed hangs over its outlets; docs/reproduction.md.)
+//! - every run: the mass balance closes (initial + charged - removed = bed).
+
+use hoogoven_fullsim::scene::{BuiltScene, build_scene, parse_scene};
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+
+fn scene_path(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("..")
+        .join("scenes")
+        .join("reduced")
+        .join(name)
+}
+
+/// Builds a reduced scene file as it is (no edits).
+fn load(name: &str) -> BuiltScene {
+    let path = scene_path(name);
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path:?}: {e}"));
+    let file = path.display().to_string();
+    let spec = parse_scene(&text, &file).unwrap_or_else(|e| panic!("{e}"));
+    build_scene(spec, &file, path.parent().unwrap(), Some(1)).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Runs a reduced scene to its end; returns the observables and the mass
+/// balance check (relative error of initial + charged - removed vs the bed).
+fn run(name: &str) -> (Value, f64) {
+    let mut b = load(name);
+    let steps = b.steps;
+    b.sim
+        .run_steps(steps)
+        .unwrap_or_else(|a| panic!("{name}: anomaly {a:?}"));
+    let sim = &b.sim;
+    let obs = sim
+        .effects()
+        .iter()
+        .find(|e| e.name() == "observe")
+        .map(|e| e.report())
+        .unwrap_or_else(|| panic!("{name}: no observe effect"));
+    let mb = &sim.world.mass_balance;
+    let removed =
+        mb.removed_outlet + mb.removed_raceway + mb.removed_cohesive + mb.removed_out_of_domain;
+    let expected = mb.initial + mb.charged - removed;
+    let bed = sim.world.total_mass();
+    let err = (expected - bed).abs() / bed;
+    assert!(removed > 0.0, "{name}: nothing left the bed");
+    (obs, err)
+}
+
+fn num(v: &Value, key: &str) -> f64 {
+    v.get(key)
+        .and_then(Value::as_f64)
+        .unwrap_or_else(|| panic!("observable {key} missing or null in {v}"))
+}
+
+/// Geometry study (4.3.3): "There is a clearly distinguishable deadman
+/// present in (a) and (b), which has mostly disappeared in (c)". Both slots
+/// run in parallel (one core each).
+#[test]
+fn half_slot_deadman_exceeds_twice_the_full_slot_deadman() {
+    let (half, full) = std::thread::scope(|s| {
+        let a = s.spawn(|| run("geometry-a-half-slot.toml"));
+        let c = s.spawn(|| run("geometry-c-full-slot.toml"));
+        (a.join().unwrap(), c.join().unwrap())
+    });
+    for (name, (_, err)) in [("half", &half), ("full", &full)] {
+        assert!(
+            *err < 1e-9,
+            "{name} slot: mass balance off by {err:e} (relative)"
+        );
+    }
+    // Both areas are over one side of the axis: the observables grid folds
+    // the full slot's two halves onto one radial coordinate |x|.
+    let a_half = num(&half.0, "deadman_area_m2");
+    let a_full = num(&full.0, "deadman_area_m2");
+    let v_half = num(&half.0, "shaft_mean_descent_m_per_s");
+    let v_full = num(&full.0, "shaft_mean_descent_m_per_s");
+    eprintln!(
+        "deadman above the tuyeres: half slot {a_half:.4} m2, full slot {a_full:.4} m2 (one side of the axis each); shaft descent {v_half:.4} / {v_full:.4} m/s"
+    );
+    assert!(
+        v_half > 0.0 && v_full > 0.0,
+        "the burden must descend in both"
+    );
+    assert!(
+        a_half > 2.0 * a_full,
+        "deadman of the half-diameter slot {a_half:.4} m2 is not more than twice the full slot's {a_full:.4} m2"
+    );
+}
