@@ -23,6 +23,19 @@ fn main() {
         }
     }
     println!("warnings {:?}\nfit time {:.3} s", r.warnings, r.fit_time_s);
+    let mut ans = hoogoven_rom::Answer::EMPTY;
+    let n = 200_000;
+    let t = std::time::Instant::now();
+    let mut acc = 0.0;
+    for i in 0..n {
+        let q = [0.001 + 0.001 * (i % 1000) as f64 / 1000.0, 3.0];
+        m.query_into(std::hint::black_box(&q), &mut ans).unwrap();
+        acc += ans.values()[0];
+    }
+    println!(
+        "query latency {:.3} us (mean of {n}; checksum {acc:.6})",
+        t.elapsed().as_secs_f64() * 1e6 / n as f64
+    );
     let a = m.query(&[0.0015, 3.0]).unwrap();
     println!(
         "{}",
