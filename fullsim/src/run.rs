@@ -231,10 +231,14 @@ pub fn run_scene(
             particles: sim.world.particle_count(),
         });
     }
-    if frame_every == 0 || sim.clock.step % frame_every != 0 {
+    // NOTE: a run resumed from its final checkpoint already wrote its last
+    // frame and row before that checkpoint; writing them again would repeat
+    // the row (with no force pass behind it: zero contacts).
+    let finished_before = sim.clock.step == start_step && opts.resume;
+    if !finished_before && (frame_every == 0 || sim.clock.step % frame_every != 0) {
         write_frame(&sim, &mut pvd)?;
     }
-    if series_every == 0 || sim.clock.step % series_every != 0 {
+    if !finished_before && (series_every == 0 || sim.clock.step % series_every != 0) {
         series
             .row(&series_row(&sim))
             .map_err(|e| out_err(&series_path, e))?;
