@@ -102,8 +102,10 @@ const NONE: u32 = u32::MAX;
 /// residual per outer iteration (the outer iterations drive the mass
 /// residual itself down; solving each correction exactly costs more than
 /// the outer iterations it saves).
-// PERF: 1e-8 -> 1e-3 took the gas solve of the study's grid from about
-// 18 to 2 ms per outer iteration (`hoogoven bench scenes/bench/case-iii-gas.toml`).
+// PERF: 1e-8 -> 1e-3: the gas solve of the study's grid fell from 8.4 s to
+// 2.7 s wall for the same 453 outer iterations (first 0.05 s of
+// `scenes/bench/case-iii-gas.toml`, `hoogoven run`; the machine's load
+// differed between the two runs, total wall time 23.2 s -> 8.6 s).
 const CG_RELATIVE_TOLERANCE: f64 = 1e-3;
 /// Iteration cap of the pressure-correction solve.
 const CG_MAX_ITERATIONS: usize = 500;
