@@ -41,7 +41,7 @@ pub enum BasisChoice {
         /// Total degree.
         degree: usize,
     },
-    /// Gaussian RBFs centred on (up to 55 of) the training points, width =
+    /// Gaussian RBFs centred on (up to 63 - d of) the training points, width =
     /// `width_factor` x the typical spacing of the centres.
     Gaussian {
         /// Width relative to the centre spacing.
