@@ -16,13 +16,15 @@ Give every parameter as name=value (in the units of the dataset); the answer is 
 value (a number, or an array for a profile) with its held-out RMSE, and whether the point lies inside \
 the training box. Outside the box the model answers at the nearest point of the box and says, per \
 parameter, how far out the query was in box widths (out_of_box); it never extrapolates silently.\n\n\
-`hoogoven query MODEL --describe` lists the parameters with their box, and the outputs.",
-    after_help = "Examples:\n  hoogoven query models/ebf.hgm --describe\n  \
+`hoogoven query MODEL --describe` lists the parameters with their box, and the outputs. Without MODEL \
+the shipped model of the reduced EBF slot answers (models/ebf-reduced.hgm, embedded).",
+    after_help = "Examples:\n  hoogoven query --describe\n  hoogoven query models/ebf.hgm --describe\n  \
 hoogoven query models/ebf.hgm raceway_rate=0.0015 ore_coke=3.0"
 )]
 pub struct QueryArgs {
-    /// Model file (from `hoogoven fit`).
-    pub model: PathBuf,
+    /// Model file (from `hoogoven fit`); omitted, the shipped model of the
+    /// reduced EBF slot (models/ebf-reduced.hgm, embedded in the binary).
+    pub model: Option<PathBuf>,
     /// One name=value per parameter.
     pub assignments: Vec<String>,
     /// Print the model's parameters (with the training box), outputs and provenance instead.
@@ -33,8 +35,30 @@ pub struct QueryArgs {
     pub compact: bool,
 }
 
+/// The shipped model, embedded so `hoogoven query name=value ...` works
+/// without any file.
+const SHIPPED_MODEL: &[u8] = include_bytes!("../../models/ebf-reduced.hgm");
+
 pub fn run(args: &QueryArgs) -> Result<(), String> {
-    let model = read_model(&args.model)?;
+    // A first argument of the form name=value is an assignment: the shipped
+    // model answers.
+    let mut assignments = args.assignments.clone();
+    let model = match &args.model {
+        Some(p) if p.is_file() || !p.to_string_lossy().contains('=') => read_model(p)?,
+        other => {
+            if let Some(p) = other {
+                assignments.insert(0, p.to_string_lossy().into_owned());
+            }
+            hoogoven_rom::Model::from_bytes(SHIPPED_MODEL)
+                .map_err(|e| format!("(embedded models/ebf-reduced.hgm): {e}"))?
+        }
+    };
+    let args = &QueryArgs {
+        model: None,
+        assignments,
+        describe: args.describe,
+        compact: args.compact,
+    };
     let value = if args.describe {
         model_summary_json(&model)
     } else {
