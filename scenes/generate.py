@@ -106,7 +106,7 @@ CASE2_MATERIALS = [
 # deadman from residence-time pictures; at 0.2 of the shaft mean the reduced
 # half slot's slow zone at the axis is a single grid cell, at 0.5 it is the
 # zone the pictures show (docs/reproduction.md gives both).
-def furnace_observe(half, z_min, shaft, r_max=0.77, radial="abs_x", nr=10, average_from=None, end=None):
+def furnace_observe(z_min, shaft, r_max=0.77, radial="abs_x", nr=10, average_from=None):
     return table("observe", {
         "radial": radial,
         "r_max": r_max,
@@ -249,7 +249,7 @@ bosh to the 0.77 m belly at 1.25-1.65 m, shaft to 0.55 m at 3.5 m.
     zone_r = 0.53
     blocks.append("[[charging.layers]]\ntemplate = \"sphere\"\nzones = [%s]\n" % fmt({"r_min": 0.0, "r_max": zone_r, "count": layer_n}))
     radial = "cylindrical" if key in "de" else "abs_x"
-    blocks.append(furnace_observe(key != "c", RACEWAY_Z[1], [2.0, 2.8], radial=radial, average_from=8.0 if reduced else 100.0))
+    blocks.append(furnace_observe(RACEWAY_Z[1], [2.0, 2.8], radial=radial, average_from=8.0 if reduced else 100.0))
     blocks.append(table("output", {"series_every": 0.5, "particles_every": end / 12, "checkpoint_every": 20000}))
     write(("reduced/" if reduced else "") + f"geometry-{key}-{name}.toml", header, blocks)
 
@@ -283,9 +283,7 @@ def case2(shape, physical_walls, reduced):
     # Volume of one particle and of the slice; counts from a solid fraction 0.58.
     vol_slice = lambda z0, z1: sum(0.5 * math.radians(angle) * (half_width(FURNACE, z0 + (j + 0.5) * (z1 - z0) / 60) ** 2 - tip ** 2) * (z1 - z0) / 60 for j in range(60))
     vp = sphere_volume(across) * (1.0 if shape == "spheres" else 0.75)
-    layer_full = 1500
-    layer_n = int(round(layer_full / k ** 3))
-    v_outlet = 0.0
+    layer_n = int(round(1500 / k ** 3))  # the study: layers of 1500
     name = f"case-ii-pie-{shape}" + ("-physical-walls" if physical_walls else "")
     header = f"""
 Case II (Adema 2014, 4.3.2){', reduced' if reduced else ''}: a {angle:.0f} degree pie slice of a scaled-down
@@ -331,7 +329,7 @@ Profile (not given in the study; chosen): as the geometry study.
                                   "rate": round(rate, 7), "reason": "outlet", "start": 1.5}, True))
     blocks.append(table("charging", {"geometry": "ring", "stock_level": 2.9, "release_z": 3.0, "velocity": [0.0, 0.0, -0.5], "probe": [0.0, 0.5], "first_tag": n_layers}))
     blocks.append("[[charging.layers]]\ntemplate = \"particle\"\nzones = [%s]\n" % fmt({"r_min": tip, "r_max": 0.56, "count": layer_n}))
-    blocks.append(furnace_observe(True, 0.45, [2.0, 2.8], radial="cylindrical", average_from=15.0 if reduced else 50.0))
+    blocks.append(furnace_observe(0.45, [2.0, 2.8], radial="cylindrical", average_from=15.0 if reduced else 50.0))
     blocks.append(table("output", {"series_every": 0.5, "particles_every": 5.0 if reduced else 10.0, "checkpoint_every": 20000}))
     write(("reduced/" if reduced else "") + name + ".toml", header, blocks)
 
@@ -349,14 +347,14 @@ def case1(variant, reduced):
         # Vertical throat (top 0.125 m), sloping shaft widening to a 0.19 m
         # half-width belly at 0.35 m, vertical down to the bottom (chosen).
         prof = [[0.19, 0.0], [0.19, 0.35], [half, 0.80], [half, height + 0.3]]
-        g, rho, nu, e, mu, mur, dt_s = 3e8, 2500.0, 0.172, 0.0001, 0.4, 0.1, 2.5e-5
+        g, rho, nu, e, mu, mur = 3e8, 2500.0, 0.172, 0.0001, 0.4, 0.1
         layer = 1000
     else:
         height, half = 1.025, 0.1375
         # The walls reach 0.3 m above the top so charged layers have room
         # to be released and fall onto the stock line.
         prof = [[half, 0.0], [half, height + 0.3]]
-        g, rho, nu, e, mu, mur, dt_s = 3e8, 2500.0, 0.172, 0.6, 0.4, 0.1, 3e-5
+        g, rho, nu, e, mu, mur = 3e8, 2500.0, 0.172, 0.6, 0.4, 0.1
         layer = 750 if "spheres" in variant else 150
     if reduced:
         # The study lowered the shear modulus itself to speed runs up (Case
