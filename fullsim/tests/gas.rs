@@ -335,6 +335,27 @@ fn gas_scene_errors_name_the_field() {
         .err()
         .unwrap();
     assert_eq!(e.field(), Some("gas.species"));
+    for (table, field) in [
+        ("model = \"k_omega\"", "gas.turbulence.model"),
+        (
+            "model = \"k_epsilon\"\nintensity = 2.0",
+            "gas.turbulence.intensity",
+        ),
+        (
+            "model = \"k_epsilon\"\nlength_scale = -1.0",
+            "gas.turbulence.length_scale",
+        ),
+    ] {
+        let spec_text = FIXED_BED.replace(
+            "[[gas.inlets]]",
+            &format!("[gas.turbulence]\n{table}\n[[gas.inlets]]"),
+        );
+        let spec = parse_scene(&spec_text, "bad.toml").unwrap();
+        let e = build_gas(spec.gas.as_ref().unwrap(), &spec, "bad.toml", &world, 1e-5)
+            .err()
+            .unwrap();
+        assert_eq!(e.field(), Some(field));
+    }
 }
 
 const FLUID_BED: &str = r#"
@@ -547,9 +568,22 @@ fn case_iii_and_iv_gas_scenes_build() {
 /// two threads give the same bits as one.
 #[test]
 fn gas_run_resumes_and_threads_to_the_same_bits() {
+    resumes_and_threads_to_the_same_bits(FLUID_BED, false);
+}
+
+#[test]
+fn gas_run_with_k_epsilon_resumes_and_threads_to_the_same_bits() {
+    let text = FLUID_BED.replace(
+        "[[gas.inlets]]",
+        "[gas.turbulence]\nmodel = \"k_epsilon\"\n[[gas.inlets]]",
+    );
+    resumes_and_threads_to_the_same_bits(&text, true);
+}
+
+fn resumes_and_threads_to_the_same_bits(scene: &str, turbulent: bool) {
     use hoogoven_fullsim::io::{load_checkpoint, save_checkpoint};
     use hoogoven_fullsim::scene::build_scene;
-    let text = FLUID_BED
+    let text = scene
         .replace("U_IN", "1.5")
         .replace("count = 550", "count = 120")
         .replace("start = 0.4", "start = 0.0")
@@ -564,7 +598,10 @@ fn gas_run_resumes_and_threads_to_the_same_bits() {
         )
         .unwrap()
     };
-    let dir = std::env::temp_dir().join(format!("hoogoven-gas-resume-{}", std::process::id()));
+    let dir = std::env::temp_dir().join(format!(
+        "hoogoven-gas-resume-{}-{turbulent}",
+        std::process::id()
+    ));
     std::fs::create_dir_all(&dir).unwrap();
     let ckpt = dir.join("c.bin");
     let mut a = build(1);
@@ -594,6 +631,22 @@ fn gas_run_resumes_and_threads_to_the_same_bits() {
         s.effects()[gas].report()["drag_on_particles_n"].clone()
     };
     assert!(drag(&a.sim)[2].as_f64().unwrap() > 0.0, "the gas must act");
+    let turb = a.sim.effects()[gas].report()["turbulence"].clone();
+    if turbulent {
+        let k = turb["mean_k_m2_per_s2"].as_f64().unwrap();
+        let ratio = turb["max_eddy_viscosity_ratio"].as_f64().unwrap();
+        assert!(
+            k > 0.0 && k.is_finite() && ratio > 0.0,
+            "k-epsilon report: {turb}"
+        );
+        assert_eq!(
+            turb,
+            b.sim.effects()[gas].report()["turbulence"],
+            "resumed k-epsilon differs"
+        );
+    } else {
+        assert!(turb.is_null(), "laminar gas reports no turbulence: {turb}");
+    }
     assert_eq!(bits(&a.sim), bits(&b.sim), "resumed run differs");
     assert_eq!(drag(&a.sim), drag(&b.sim));
     assert_eq!(bits(&a.sim), bits(&c.sim), "two threads differ");

@@ -12,10 +12,12 @@
 //! `coupling` (drag on every sphere, reaction on the gas), `observe` (gas
 //! distribution figures), `output` (VTK and PNG).
 //!
-//! Not modelled (documented in `docs/gas.md`): turbulence (the study's
-//! standard k-epsilon; the laminar viscosity is used), gas compressibility
-//! and heat, the transient of the porosity in continuity (particles move
-//! orders of magnitude slower than the gas).
+//! Turbulence: laminar unless the scene asks for the standard k-epsilon
+//! model (`[gas.turbulence]`, module `turbulence`), as the study did.
+//!
+//! Not modelled (documented in `docs/gas.md`): gas compressibility and
+//! heat, the transient of the porosity in continuity (particles move orders
+//! of magnitude slower than the gas).
 
 pub mod coupling;
 pub mod grid;
@@ -24,12 +26,14 @@ pub mod output;
 pub mod porosity;
 pub mod solver;
 pub mod spec;
+pub mod turbulence;
 
 pub use coupling::{Coupling, CouplingParams};
 pub use grid::{FaceKind, GasGrid};
 pub use observe::{GasObserveSettings, GasObserver, GasScalars};
 pub use solver::{GasParams, GasSolver, GasState};
 pub use spec::GasSpec;
+pub use turbulence::{KEpsilon, KEpsilonParams};
 
 use crate::Vec3;
 use crate::effects::cohesive::RadialCoordinate;
@@ -57,11 +61,15 @@ pub struct GasTimers {
     pub mapping: Duration,
     pub solve: Duration,
     pub drag: Duration,
+    /// k-epsilon updates (zero when laminar).
+    pub turbulence: Duration,
 }
 
 /// The gas effect.
 pub struct GasEffect {
     pub solver: GasSolver,
+    /// Standard k-epsilon, when the scene asks for it.
+    pub turbulence: Option<KEpsilon>,
     pub coupling: Coupling,
     pub cparams: CouplingParams,
     pub inlets: Vec<InletDef>,
@@ -101,6 +109,29 @@ impl GasEffect {
         }
     }
 
+    /// What the k-epsilon model reports (`null` when laminar).
+    fn turbulence_report(&self) -> serde_json::Value {
+        let Some(t) = &self.turbulence else {
+            return serde_json::Value::Null;
+        };
+        let g = &self.solver.grid;
+        let mu = self.solver.params.viscosity;
+        let fluid: Vec<usize> = (0..g.cells()).filter(|&c| g.fluid[c]).collect();
+        let n = fluid.len().max(1) as f64;
+        let mean_k = fluid.iter().map(|&c| t.k[c]).sum::<f64>() / n;
+        let max_ratio = self.solver.eddy.as_ref().map_or(0.0, |e| {
+            fluid.iter().map(|&c| e.mu_t[c] / mu).fold(0.0, f64::max)
+        });
+        serde_json::json!({
+            "model": "k_epsilon",
+            "inlet_intensity": t.params.intensity,
+            "inlet_length_scale_m": t.params.length_scale,
+            "mean_k_m2_per_s2": mean_k,
+            "max_eddy_viscosity_ratio": max_ratio,
+            "capped_cells": t.capped_cells,
+        })
+    }
+
     /// One gas step on the world as it is: porosity, SIMPLEC iterations with
     /// drag updated every iteration, the drag forces. `sample` adds an
     /// observer sample.
@@ -120,6 +151,9 @@ impl GasEffect {
             self.solver.inlet_velocity[i] = k * inl.velocity;
         }
         self.solver.begin_step();
+        if let Some(t) = &mut self.turbulence {
+            t.begin_step();
+        }
         let mut iters = 0;
         let mut converged = false;
         for it in 0..self.max_iterations {
@@ -132,6 +166,11 @@ impl GasEffect {
             let t = Instant::now();
             let res = self.solver.outer_iteration(self.dt_gas);
             self.timers.solve += t.elapsed();
+            if let Some(turb) = &mut self.turbulence {
+                let t = Instant::now();
+                turb.update(&mut self.solver, self.dt_gas);
+                self.timers.turbulence += t.elapsed();
+            }
             iters = it + 1;
             if !self.solver.finite() {
                 return Err(format!(
@@ -259,7 +298,9 @@ impl Effect for GasEffect {
                 "porosity_mapping": self.timers.mapping.as_secs_f64(),
                 "gas_solve": self.timers.solve.as_secs_f64(),
                 "drag": self.timers.drag.as_secs_f64(),
+                "turbulence": self.timers.turbulence.as_secs_f64(),
             },
+            "turbulence": self.turbulence_report(),
             "observables": self.observer.report(&self.solver, &self.material_names),
         })
     }
@@ -276,6 +317,7 @@ impl Effect for GasEffect {
             "u": st.u, "p": st.p, "force": force,
             "gas_steps": self.gas_steps, "unconverged": self.unconverged_steps,
             "iterations": self.total_iterations, "observer": self.observer,
+            "turbulence": self.turbulence.as_ref().map(KEpsilon::save),
         })
     }
 
@@ -298,6 +340,13 @@ impl Effect for GasEffect {
         }
         self.solver.state.u = u;
         self.solver.state.p = p;
+        if let Some(t) = &mut self.turbulence {
+            let v = s.get("turbulence").filter(|v| !v.is_null()).ok_or(
+                "gas: the checkpoint has no turbulence state but the scene asks for k-epsilon",
+            )?;
+            t.restore(v)?;
+            t.refresh_eddy(&mut self.solver);
+        }
         let f: Vec<[f64; 3]> = serde_json::from_value(get("force")?).map_err(e)?;
         self.coupling.force = f.into_iter().map(Vec3::from).collect();
         self.gas_steps = serde_json::from_value(get("gas_steps")?).map_err(e)?;
@@ -657,6 +706,44 @@ pub fn build_gas(
         sweeps: 2,
     };
     let ncells = grid.cells();
+    let turbulence = match &gas.turbulence {
+        None => None,
+        Some(t) => {
+            if t.model != "k_epsilon" {
+                return Err(err(
+                    "turbulence.model",
+                    format!("\"{}\"", t.model),
+                    "must be \"k_epsilon\" (omit [gas.turbulence] for laminar gas)",
+                ));
+            }
+            if !(t.intensity.is_finite() && t.intensity > 0.0 && t.intensity <= 1.0) {
+                return Err(err(
+                    "turbulence.intensity",
+                    t.intensity.to_string(),
+                    "must be in (0, 1] (5 % is usual for a pipe inflow)",
+                ));
+            }
+            let length_scale = t
+                .length_scale
+                .unwrap_or(0.07 * grid.h.iter().cloned().fold(0.0, f64::max));
+            if !(length_scale.is_finite() && length_scale > 0.0) {
+                return Err(err(
+                    "turbulence.length_scale",
+                    length_scale.to_string(),
+                    "must be > 0 [m]",
+                ));
+            }
+            let u_ref = inlets.iter().map(|i| i.velocity.abs()).fold(0.0, f64::max);
+            Some(KEpsilon::new(
+                &grid,
+                KEpsilonParams {
+                    intensity: t.intensity,
+                    length_scale,
+                },
+                u_ref,
+            ))
+        }
+    };
     let solver = GasSolver::new(grid, params, inlets.len());
     let material_names: Vec<String> = world
         .materials
@@ -677,6 +764,7 @@ pub fn build_gas(
     );
     Ok(GasEffect {
         solver,
+        turbulence,
         coupling: Coupling::default(),
         cparams: CouplingParams {
             drag,

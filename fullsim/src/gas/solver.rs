@@ -28,6 +28,7 @@
 //! the particle forces exactly.
 
 use super::grid::{FaceKind, GasGrid};
+use super::turbulence::EddyViscosity;
 
 /// Gas properties and numerical settings.
 #[derive(Clone, Debug, PartialEq)]
@@ -94,6 +95,9 @@ pub struct GasSolver {
     /// Momentum of cells whose faces along an axis are both fixed (lost to
     /// the balance; counted) [N].
     pub unbalanced_drag: f64,
+    /// Eddy and wall-function viscosity from a turbulence model; `None`:
+    /// laminar.
+    pub eddy: Option<EddyViscosity>,
 }
 
 const NONE: u32 = u32::MAX;
@@ -135,6 +139,7 @@ impl GasSolver {
             rows: Vec::new(),
             pp: vec![0.0; cells],
             unbalanced_drag: 0.0,
+            eddy: None,
         }
     }
 
@@ -302,6 +307,22 @@ impl GasSolver {
         let (oa, ou) = g.outlet;
         self.rows.clear();
         self.rows.resize(fs.len(), Row::default());
+        // Viscosities: laminar plus eddy per cell; the wall shear of a face
+        // from the mean wall-function viscosity of its fluid cells.
+        let eddy = self.eddy.as_ref();
+        let mu_cell = |c: usize| mu + eddy.map_or(0.0, |e| e.mu_t[c]);
+        let face_mean = |f: [usize; 3], field: &dyn Fn(usize) -> f64| {
+            let (lo, up) = g.face_cells(a, f);
+            let (mut s, mut n) = (0.0, 0.0);
+            for c in [lo, up].into_iter().flatten() {
+                if g.fluid[c] {
+                    s += field(c);
+                    n += 1.0;
+                }
+            }
+            if n > 0.0 { s / n } else { mu }
+        };
+        let mu_wall_cell = |c: usize| eddy.map_or(mu, |e| e.mu_wall[c]);
         for fi in 0..fs.len() {
             let kind = fs.kind[fi];
             if !kind.solved() {
@@ -334,7 +355,7 @@ impl GasSolver {
             if let Some(uc) = up {
                 let (_, fe) = g.cell_faces(a, g.cell_position(uc));
                 let fl = rho * st.eps[uc] * 0.5 * (st.u[a][fi] + st.u[a][fe]) * area_a;
-                let dif = mu * st.eps[uc] * area_a / ha;
+                let dif = mu_cell(uc) * st.eps[uc] * area_a / ha;
                 push(
                     &mut row,
                     &mut ap_extra,
@@ -346,7 +367,7 @@ impl GasSolver {
             if let Some(lc) = lo {
                 let (fw, _) = g.cell_faces(a, g.cell_position(lc));
                 let fl = rho * st.eps[lc] * 0.5 * (st.u[a][fi] + st.u[a][fw]) * area_a;
-                let dif = mu * st.eps[lc] * area_a / ha;
+                let dif = mu_cell(lc) * st.eps[lc] * area_a / ha;
                 push(&mut row, &mut ap_extra, &mut fixed, fw, dif + fl.max(0.0));
             }
             // Lateral neighbours.
@@ -373,7 +394,8 @@ impl GasSolver {
                         None => {
                             let outlet_side = b == oa && ((d > 0) == ou);
                             if !outlet_side && prm.no_slip {
-                                ap_extra += 2.0 * mu * eps_f * area_l / g.h[b];
+                                ap_extra +=
+                                    2.0 * face_mean(f, &mu_wall_cell) * eps_f * area_l / g.h[b];
                             }
                         }
                         Some(fp) => {
@@ -381,14 +403,21 @@ impl GasSolver {
                             if fs.kind[n].solved() {
                                 let eps_l = 0.5 * (eps_f + self.face_porosity(a, fp));
                                 let fl = rho * eps_l * ub * area_l;
-                                let dif = mu * eps_l * area_l / g.h[b];
+                                let mu_l = match eddy {
+                                    Some(_) => {
+                                        0.5 * (face_mean(f, &mu_cell) + face_mean(fp, &mu_cell))
+                                    }
+                                    None => mu,
+                                };
+                                let dif = mu_l * eps_l * area_l / g.h[b];
                                 let an = dif + (-(d as f64) * fl).max(0.0);
                                 let l = row.len as usize;
                                 row.nb[l] = n as u32;
                                 row.an[l] = an;
                                 row.len += 1;
                             } else if prm.no_slip {
-                                ap_extra += 2.0 * mu * eps_f * area_l / g.h[b];
+                                ap_extra +=
+                                    2.0 * face_mean(f, &mu_wall_cell) * eps_f * area_l / g.h[b];
                             }
                         }
                     }

@@ -82,12 +82,32 @@ pub struct GasSpec {
     pub relax_velocity: f64,
     #[serde(default = "default_relax_p")]
     pub relax_pressure: f64,
+    /// Turbulence model; absent: laminar (no cost).
+    pub turbulence: Option<TurbulenceSpec>,
     /// Inlets (tuyeres, raceway faces, a distributor).
     #[serde(default)]
     pub inlets: Vec<GasInletSpec>,
     /// Gas observables.
     #[serde(default)]
     pub observe: GasObserveSpec,
+}
+
+/// `[gas.turbulence]`: the standard k-epsilon model with wall functions.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TurbulenceSpec {
+    /// "k_epsilon" (the study's standard k-epsilon).
+    pub model: String,
+    /// Turbulence intensity of the inflow [-].
+    #[serde(default = "default_intensity")]
+    pub intensity: f64,
+    /// Turbulence length scale of the inflow [m]; default 0.07 x the largest
+    /// grid spacing (a tuyere one cell across).
+    pub length_scale: Option<f64>,
+}
+
+fn default_intensity() -> f64 {
+    0.05
 }
 
 /// One inlet: the boundary faces (of the box or of masked cells) whose
