@@ -1,7 +1,7 @@
 //! `hoogoven bench`: particle-steps per second on a fixed scene.
 
 use std::path::{Path, PathBuf};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 /// The benchmark bed, relative to the repository root.
 const DEFAULT_SCENE: &str = "scenes/bench/bed-hm.toml";
@@ -23,6 +23,7 @@ pub fn run(scene: Option<&Path>, threads: usize, phases: &[u64]) -> Result<(), S
     let names = ["fall", "settle", "dense"];
     for (k, &steps) in phases.iter().enumerate() {
         let rebuilds0 = built.sim.rebuilds;
+        let before = built.sim.timers.entries.clone();
         let t = Instant::now();
         built
             .sim
@@ -40,6 +41,7 @@ pub fn run(scene: Option<&Path>, threads: usize, phases: &[u64]) -> Result<(), S
             built.sim.stats.pair_contacts + built.sim.stats.wall_contacts,
             built.sim.world.kinetic_energy()
         );
+        print_phase_split(&before, &built.sim.timers.entries);
     }
     let total: f64 = built
         .sim
@@ -61,6 +63,42 @@ pub fn run(scene: Option<&Path>, threads: usize, phases: &[u64]) -> Result<(), S
         built.sim.contacts.bytes() / built.sim.world.particles.owned().max(1)
     );
     Ok(())
+}
+
+/// Wall time per stage and effect spent in one phase (the timers are
+/// cumulative, so the phase's share is the difference of two snapshots).
+/// With a gas effect, also its cost against the DEM's: every other stage
+/// and effect of the phase.
+fn print_phase_split(before: &[(String, Duration)], after: &[(String, Duration)]) {
+    let spent: Vec<(&str, f64)> = after
+        .iter()
+        .map(|(name, d)| {
+            let d0 = before
+                .iter()
+                .find(|e| &e.0 == name)
+                .map_or(Duration::ZERO, |e| e.1);
+            (name.as_str(), d.saturating_sub(d0).as_secs_f64())
+        })
+        .collect();
+    let total: f64 = spent.iter().map(|e| e.1).sum();
+    if total <= 0.0 {
+        return;
+    }
+    let parts: Vec<String> = spent
+        .iter()
+        .filter(|e| e.1 > 0.0)
+        .map(|(name, s)| format!("{name} {:.1} %", 100.0 * s / total))
+        .collect();
+    println!("        {}", parts.join(", "));
+    if let Some(&(_, gas)) = spent.iter().find(|e| e.0 == "gas") {
+        let dem = total - gas;
+        if dem > 0.0 {
+            println!(
+                "        gas {gas:.3} s against DEM {dem:.3} s: {:.1} % of the DEM time",
+                100.0 * gas / dem
+            );
+        }
+    }
 }
 
 fn locate_default() -> Result<PathBuf, String> {
