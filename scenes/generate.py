@@ -355,7 +355,10 @@ def case1(variant, reduced):
         # to be released and fall onto the stock line.
         prof = [[half, 0.0], [half, height + 0.3]]
         g, rho, nu, e, mu, mur = 3e8, 2500.0, 0.172, 0.6, 0.4, 0.1
-        layer = 750 if "spheres" in variant else 150
+        # The study's clump run (its Figure 4.4 (b)) charges layers of 150
+        # clumps alternating with layers of 750 spheres onto an initial
+        # packing of spheres; its sphere run charges sphere layers only.
+        layer = 750
     if reduced:
         # The study lowered the shear modulus itself to speed runs up (Case
         # II); here 10x for the reduced lab slots.
@@ -366,34 +369,70 @@ def case1(variant, reduced):
     # Reduced: particles twice as large, the slot twice as deep; counts / 4.
     count0 = 17300 if variant != "ia" else 14000
     count = int(round(count0 / (k ** 2)))
-    if clumps:
-        count = int(round(count * 0.29))  # equal solid volume in 8-sphere cubes
     layer_n = int(round(layer / (k ** 2)))
+    clump_n = int(round(150 / (k ** 2)))
     name = f"case-{variant}"
+    top_fill = height - 0.1 - (0.125 if variant == "ia" else 0.0)
+    # Case Ib: the study stopped when 1230 spheres (or their volume) had
+    # left, 7 % of the bed; the outlets here draw that volume (scaled) over
+    # 2.5 s.
+    share = 1230.0 / 17300.0
+    rate = share * (count0 / k ** 2) * sphere_volume(d) / 2.5 / 2.0
+    if reduced:
+        # Reduced: four times that rate, drawn over 3.5 s (5.6 times the
+        # volume), so the few large particles' layers bend beyond their own
+        # size.
+        rate *= 4.0
+    if variant == "ia":
+        outlets = "A vertical throat, a sloping shaft (profile chosen: belly half-width 0.19 m); outlets: two gaps in the bottom next to the side walls."
+        charge = f"Initial packing {count} particles, layers of {layer_n} charged when the surface reaches the throat."
+    else:
+        end_time = 5.0 if reduced else 4.0
+        drawn = 2.0 * rate * (end_time - 1.5)
+        outlets = (f"Hearth below the outlet level; outlets {fmt(0.03 * k)} m high in both side walls{' (the study: 0.03 m)' if reduced else ''}, drawn as\n"
+                   f"rate sinks reaching three clump widths ({fmt(0.048 * k)} m) into the bed, for spheres and clumps alike.")
+        layers = (f"{layer_n} spheres a layer." if not clumps else
+                  f"\n{clump_n} clumps (material glass-clumps: glass, named apart for the spin statistics) alternating with {layer_n} spheres,\n"
+                  "as in the study (its clumps were charged between sphere layers onto a bed of spheres).")
+        times = drawn / (share * count * sphere_volume(d))
+        more = f", here {times:.1f} times that scaled, so the large particles' layers bend beyond\ntheir own size" if reduced else ""
+        charge = (f"Initial packing {6 * int(0.41 * count / 6)} spheres (the study: {count0}{', scaled ' + str(count) if reduced else ''}; charged layers fill the rest\n"
+                  f"of the slot before the outlets open at 1.5 s). Layers charged when the surface falls below {fmt(top_fill)} m:{chr(10) if not clumps else ''}{layers}\n"
+                  f"The outlets draw {fmt(round(drawn, 6))} m3 of solid by the end ({int(round(drawn / sphere_volume(d)))} spheres' volume; the study stopped when 1230\n"
+                  f"spheres had left{more}): clump and sphere runs compare at equal removed volume.")
     header = f"""
 Case {'Ia' if variant == 'ia' else 'Ib'} (Adema 2014, 4.3.1, after Zhou et al. 2005){', reduced' if reduced else ''}: lab-scale slot with
-physical front and back walls (Perspex), {'spheres' if not clumps else '8-sphere cubic clumps (0.016 m)'}{', particle-wall friction 0.1' if low else ''}.
+physical front and back walls (Perspex), {'spheres' if not clumps else 'spheres and 8-sphere cubic clumps (' + fmt(0.016 * k) + ' m)'}{', particle-wall friction 0.1' if low else ''}.
 Height {height} m, width {2 * half} m at the top, depth {depth} m{' (the study: 0.05 m)' if reduced else ''}.
-{'A vertical throat, a sloping shaft (profile chosen: belly half-width 0.19 m); outlets: two gaps in the bottom next to the side walls.' if variant == 'ia' else 'Hearth below the outlet level; outlets 0.03 m high in both side walls.'}
+{outlets}
 Particles {d} m{' (the study: 0.01 m, scaled by 2)' if reduced else ''}, density {rho}, Poisson {nu}, shear modulus {g:g} Pa,
 restitution {e}, static friction 0.4 (p-p) and {mu_w} (p-w), rolling friction {mur}.
-Initial packing {count} particles, layers of {layer_n} charged when the surface reaches the throat.
+{charge}
 """
     blocks = [
         table("scene", {"name": name + ("-reduced" if reduced else ""), "description": f"Case {'Ia' if variant == 'ia' else 'Ib'} lab slot, {variant}" + (", reduced" if reduced else ""), "seed": 5}),
-        table("run", {"end_time": (5.0 if variant != "ia" else 12.0) if reduced else 4.5, "dt": round(0.25 * rayleigh(d, rho, g, nu), 8),
+        table("run", {"end_time": (5.0 if variant != "ia" else 12.0) if reduced else (4.5 if variant == "ia" else 4.0), "dt": round(0.25 * rayleigh(d, rho, g, nu), 8),
                       "dt_fraction": 0.25, "max_speed": 10.0, "impact_speed": 2.0}),
         table("contact", {"rolling": "epsd"}),
         table("materials", {"name": "glass", "density": rho, "shear_modulus": g, "poisson": nu}, True),
+    ]
+    if clumps:
+        blocks.append(table("materials", {"name": "glass-clumps", "density": rho, "shear_modulus": g, "poisson": nu}, True))
+    blocks += [
         table("materials", {"name": "perspex", "density": 1190.0, "shear_modulus": g, "poisson": nu}, True),
         table("interactions", {"between": ["glass", "glass"], "restitution": e, "static_friction": mu, "rolling_friction": mur}, True),
         table("interactions", {"between": ["glass", "perspex"], "restitution": e, "static_friction": mu_w, "rolling_friction": mur}, True),
-        table("interactions", {"between": ["perspex", "perspex"], "restitution": e, "static_friction": mu_w, "rolling_friction": mur}, True),
     ]
     if clumps:
-        blocks.append(table("templates", {"name": "particle", "material": "glass", "shape": "cube8", "diameter": d, "width": 0.016 * k}, True))
-    else:
-        blocks.append(table("templates", {"name": "particle", "material": "glass", "diameter": d}, True))
+        blocks += [
+            table("interactions", {"between": ["glass-clumps", "glass-clumps"], "restitution": e, "static_friction": mu, "rolling_friction": mur}, True),
+            table("interactions", {"between": ["glass-clumps", "glass"], "restitution": e, "static_friction": mu, "rolling_friction": mur}, True),
+            table("interactions", {"between": ["glass-clumps", "perspex"], "restitution": e, "static_friction": mu_w, "rolling_friction": mur}, True),
+        ]
+    blocks.append(table("interactions", {"between": ["perspex", "perspex"], "restitution": e, "static_friction": mu_w, "rolling_friction": mur}, True))
+    blocks.append(table("templates", {"name": "particle", "material": "glass", "diameter": d}, True))
+    if clumps:
+        blocks.append(table("templates", {"name": "clump", "material": "glass-clumps", "shape": "cube8", "diameter": d, "width": 0.016 * k}, True))
     bottom = 0.0
     if variant == "ia":
         blocks.append(table("walls", {"name": "sides", "kind": "profile", "mode": "slot", "material": "perspex", "points": prof}, True))
@@ -406,42 +445,40 @@ Initial packing {count} particles, layers of {layer_n} charged when the surface 
             blocks.append(table("sinks", {"name": nm, "kind": "box", "min": lo, "max": hi, "reason": "outlet", "start": 1.0}, True))
     else:
         # Side walls; the 0.03 m outlets in them are sink regions just
-        # inside the walls at z = 0.15-0.18 m that take every particle
-        # entering (an open hole: particles above fall into it). A true gap
-        # between two wall rectangles jammed at three particle diameters
-        # with these frictions.
+        # inside the walls at z = 0.15-0.18 m (0.15-0.21 m reduced) that
+        # draw at a set rate (an open hole: particles above fall into it). A
+        # true gap between two wall rectangles jammed at three particle
+        # diameters with these frictions. The regions reach three clump
+        # widths into the bed, in the sphere runs too: reaching three sphere
+        # diameters, the clumps arriving at the outlets arched over them and
+        # the draw stopped (a reduced bed of clumps only, after 29 clumps;
+        # the mixed bed's left outlet after 0.0032 of 0.0036 m3).
         zo0, zo1 = 0.15, 0.15 + 0.03 * k
+        reach = 3.0 * 0.016 * k
         blocks.append(table("walls", {"name": "sides", "kind": "profile", "mode": "slot", "material": "perspex", "points": prof}, True))
-        # The study stopped when 1230 spheres (or their volume) had left, 7 %
-        # of the bed; the outlets here draw that volume (scaled) over 2.5 s.
-        share = 1230.0 / 17300.0
-        rate = share * (count0 / k ** 2) * sphere_volume(d) / 2.5 / 2.0
-        if reduced:
-            # Reduced: four times that volume, so the few large particles'
-            # layers bend beyond their own size.
-            rate *= 4.0
         for s in (1, -1):
-            lo = [half - 3.0 * d, -0.5, zo0] if s > 0 else [-half - 0.1, -0.5, zo0]
-            hi = [half + 0.1, 0.5, zo1] if s > 0 else [-half + 3.0 * d, 0.5, zo1]
+            lo = [half - reach, -0.5, zo0] if s > 0 else [-half - 0.1, -0.5, zo0]
+            hi = [half + 0.1, 0.5, zo1] if s > 0 else [-half + reach, 0.5, zo1]
             blocks.append(table("sinks", {"name": f"outlet-{'right' if s > 0 else 'left'}", "kind": "box", "min": lo, "max": hi,
                                           "rate": round(rate, 8), "reason": "outlet", "start": 1.5}, True))
         blocks.append(table("walls", {"name": "bottom", "kind": "plane", "material": "perspex", "point": [0, 0, 0], "normal": [0, 0, 1]}, True))
     blocks.append(table("walls", {"name": "front", "kind": "plane", "material": "perspex", "point": [0, 0, 0], "normal": [0, 1, 0]}, True))
     blocks.append(table("walls", {"name": "back", "kind": "plane", "material": "perspex", "point": [0, depth, 0], "normal": [0, -1, 0]}, True))
-    top_fill = height - 0.1 - (0.125 if variant == "ia" else 0.0)
     n_layers = 6
     stretch = min(1.2, (height - 0.01) / top_fill)
     for j in range(n_layers):
         z0 = top_fill * j / n_layers
         z1 = top_fill * (j + 1) / n_layers
-        fill = (0.11 if clumps else 0.41) if variant != "ia" else 0.42
+        fill = 0.41 if variant != "ia" else 0.42
         blocks.append(table("insert", {"template": "particle", "method": "lattice", "count": int(fill * count / n_layers),
                                        "min": [-0.19 if variant == "ia" else -half, 0.0, stretch * z0 + 0.6 * d],
                                        "max": [0.19 if variant == "ia" else half, depth, stretch * z1], "tag": j}, True))
     level = top_fill
     blocks.append(table("charging", {"stock_level": level, "release_z": level + 0.05, "velocity": [0.0, 0.0, -0.3],
                                      "y": [0.0, depth], "probe": [0.0, 0.1], "first_tag": n_layers}))
-    blocks.append("[[charging.layers]]\ntemplate = \"particle\"\nzones = [%s]\n" % fmt({"r_min": 0.0, "r_max": half - 0.6 * d * (1.6 if clumps else 1.0), "count": layer_n}))
+    if clumps:
+        blocks.append("[[charging.layers]]\ntemplate = \"clump\"\nzones = [%s]\n" % fmt({"r_min": 0.0, "r_max": half - 0.6 * d * 1.6, "count": clump_n}))
+    blocks.append("[[charging.layers]]\ntemplate = \"particle\"\nzones = [%s]\n" % fmt({"r_min": 0.0, "r_max": half - 0.6 * d, "count": layer_n}))
     blocks.append(table("observe", {"radial": "abs_x", "r_max": half + (0.19 - half if variant == 'ia' else 0.0), "z_min": 0.2, "z_max": height, "nr": 6, "nz": 20,
                                     "profile_heights": [0.4, 0.6], "band": 0.05, "shaft": [0.5, 0.75], "average_from": 2.0 if reduced else 10.0, "every": 0.02}))
     blocks.append(table("output", {"series_every": 0.1, "particles_every": 1.0 if reduced else 2.0, "checkpoint_every": 20000}))
