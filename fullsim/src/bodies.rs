@@ -95,6 +95,13 @@ impl BodySet {
         self.member_start[b] as usize..self.member_start[b + 1] as usize
     }
 
+    /// Whether sphere `i` is the first member of body `b`: loops over the
+    /// spheres that handle each clump once do so at its first member.
+    #[inline]
+    pub fn is_first_member(&self, b: usize, i: usize) -> bool {
+        self.member_particle[self.member_start[b] as usize] as usize == i
+    }
+
     /// Renumbers member particle indices after the particle set was permuted
     /// or compacted: `old_to_new[old] = new`.
     pub fn remap_particles(&mut self, old_to_new: &[u32]) {

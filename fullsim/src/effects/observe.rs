@@ -298,7 +298,7 @@ impl ObserveEffect {
                 p.pos[i]
             } else {
                 let b = b as usize;
-                if world.bodies.member_particle[world.bodies.members(b).start] as usize != i {
+                if !world.bodies.is_first_member(b, i) {
                     continue;
                 }
                 world.bodies.pos[b]
@@ -346,7 +346,7 @@ impl ObserveEffect {
             } else {
                 let b = b as usize;
                 let m = world.bodies.members(b);
-                if world.bodies.member_particle[m.start] as usize != i {
+                if !world.bodies.is_first_member(b, i) {
                     continue;
                 }
                 let total: f64 = m.map(|k| f[world.bodies.member_particle[k] as usize]).sum();
@@ -643,7 +643,7 @@ impl Effect for ObserveEffect {
                 (p.pos[i], p.vel[i], p.omega[i])
             } else {
                 let b = b as usize;
-                if w.bodies.member_particle[w.bodies.members(b).start] as usize != i {
+                if !w.bodies.is_first_member(b, i) {
                     continue;
                 }
                 (w.bodies.pos[b], w.bodies.vel[b], w.bodies.omega[b])

@@ -127,7 +127,7 @@ impl Effect for SinkEffect {
                     )
                 } else {
                     let b = b as usize;
-                    if w.bodies.member_particle[w.bodies.members(b).start] as usize != i {
+                    if !w.bodies.is_first_member(b, i) {
                         continue;
                     }
                     let density = w.materials.material(p.material[i]).density;
