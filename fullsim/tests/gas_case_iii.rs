@@ -4,7 +4,8 @@
 //! and a pellet band near the walls, without charging, raceway sinks and
 //! cohesive zone so that it runs in minutes. The bed settles for 1 s
 //! without gas (shared by every run through a checkpoint), then CO is blown
-//! in at 0, 20 and 40 m/s through the tuyeres for 1 s.
+//! in at 0, 20 and 40 m/s through the tuyeres for 1 s, with the standard
+//! k-epsilon model as the study.
 //!
 //! Checked as numbers: more gas lowers the mean compressive force in the
 //! hearth (the study, thesis 4.4: the force network in the hearth shrinks as
@@ -135,6 +136,8 @@ max = [0.75, 0.12, 2.0]
 every = 50
 start = 1.0
 ramp = 0.3
+[gas.turbulence]
+model = "k_epsilon"
 [[gas.inlets]]
 name = "tuyere-left"
 min = [-0.70, -1.0, 0.25]
