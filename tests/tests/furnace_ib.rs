@@ -1,0 +1,233 @@
+//! Case Ib of the reference study (Adema 2014, 4.3.1, after Zhou et al.
+//! 2005), run from its reduced scene files in `scenes/reduced/` as they are,
+//! checked against the study's findings as numbers (issue 4):
+//! - "Presence of non-spherical particles has a large influence on the
+//!   particle flow [...] Layer curvature at the walls and the W-shape of the
+//!   layers become much less pronounced" (4.3.1, Figure 4.4 (a) vs (b)): the
+//!   bed charged with alternating clump and sphere layers curves less at the
+//!   walls than the bed of sphere layers, compared, as the study does, after
+//!   the same solid volume has left;
+//! - "The particles become more evenly distributed along the width": the
+//!   time-averaged descent next to the walls lags the mean less;
+//! - "the spherical particles rotate considerably more than the
+//!   non-spherical particles" (4.3.1, Figure 4.3 (a), the mixed bed);
+//! - both runs discharge the volume their outlets are set to draw, and the
+//!   mass balance closes (initial + charged - removed = bed).
+//!
+//! The two runs take one core each, about 80-90 s of CPU each (seed 5).
+
+use hoogoven_fullsim::scene::{BuiltScene, build_scene, parse_scene};
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+
+fn scene_path(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("..")
+        .join("scenes")
+        .join("reduced")
+        .join(name)
+}
+
+/// Builds a reduced scene file as it is (no edits).
+fn load(name: &str) -> BuiltScene {
+    let path = scene_path(name);
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path:?}: {e}"));
+    let file = path.display().to_string();
+    let spec = parse_scene(&text, &file).unwrap_or_else(|e| panic!("{e}"));
+    build_scene(spec, &file, path.parent().unwrap(), Some(1)).unwrap_or_else(|e| panic!("{e}"))
+}
+
+struct Outcome {
+    observe: Value,
+    /// Relative error of initial + charged - removed against the bed mass.
+    mass_error: f64,
+    /// Solid volume the outlets removed [m^3].
+    removed_volume: f64,
+    /// Volume the outlets are set to draw: sum of rate x (end - start) [m^3].
+    intended_volume: f64,
+    /// Index of each material by name (the spin statistics' order).
+    materials: Vec<String>,
+    /// Tags of the charged clump layers.
+    clump_tags: Vec<u64>,
+}
+
+fn run(name: &str) -> Outcome {
+    let mut b = load(name);
+    let steps = b.steps;
+    let end = b.spec.run.end_time.expect("scene sets end_time");
+    let intended_volume = b
+        .spec
+        .sinks
+        .iter()
+        .map(|s| s.rate.expect("rate-controlled outlets") * (end - s.start))
+        .sum();
+    let materials: Vec<String> = b.spec.materials.iter().map(|m| m.name.clone()).collect();
+    let clumpy: Vec<bool> = {
+        let c = b.spec.charging.as_ref().expect("scene charges layers");
+        c.layers
+            .iter()
+            .map(|l| {
+                let t = b
+                    .spec
+                    .templates
+                    .iter()
+                    .find(|t| t.name == l.template)
+                    .unwrap();
+                t.shape != "sphere"
+            })
+            .collect()
+    };
+    let first_tag = b.spec.charging.as_ref().unwrap().first_tag as u64;
+    let clump_tags = (0..200u64)
+        .filter(|k| clumpy[*k as usize % clumpy.len()])
+        .map(|k| first_tag + k)
+        .collect();
+    b.sim
+        .run_steps(steps)
+        .unwrap_or_else(|a| panic!("{name}: anomaly {a:?}"));
+    let sim = &b.sim;
+    let report = |effect: &str| {
+        sim.effects()
+            .iter()
+            .find(|e| e.name() == effect)
+            .map(|e| e.report())
+            .unwrap_or_else(|| panic!("{name}: no {effect} effect"))
+    };
+    let observe = report("observe");
+    let removed_volume = report("sinks")
+        .as_array()
+        .expect("sink list")
+        .iter()
+        .map(|s| num(s, "removed_volume_m3"))
+        .sum();
+    let mb = &sim.world.mass_balance;
+    let removed =
+        mb.removed_outlet + mb.removed_raceway + mb.removed_cohesive + mb.removed_out_of_domain;
+    let expected = mb.initial + mb.charged - removed;
+    let bed = sim.world.total_mass();
+    Outcome {
+        observe,
+        mass_error: (expected - bed).abs() / bed,
+        removed_volume,
+        intended_volume,
+        materials,
+        clump_tags,
+    }
+}
+
+fn num(v: &Value, key: &str) -> f64 {
+    v.get(key)
+        .and_then(Value::as_f64)
+        .unwrap_or_else(|| panic!("observable {key} missing or null in {v}"))
+}
+
+/// Mean spin [rad/s] of one material.
+fn spin(o: &Outcome, material: &str) -> f64 {
+    let i = o.materials.iter().position(|m| m == material).unwrap();
+    o.observe["mean_spin_rad_per_s_by_material"][i]
+        .as_f64()
+        .unwrap_or_else(|| panic!("no spin of {material}"))
+}
+
+/// Mean |wall curvature| [m] of the layers with tags in `tags` (all when None).
+fn curvature(o: &Outcome, tags: Option<&[u64]>) -> (f64, usize) {
+    let c: Vec<f64> = o.observe["layer_wall_curvature_m"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|l| tags.is_none_or(|t| t.contains(&l["tag"].as_u64().unwrap())))
+        .map(|l| num(l, "curvature_m").abs())
+        .collect();
+    (c.iter().sum::<f64>() / c.len().max(1) as f64, c.len())
+}
+
+/// How much slower the bed descends next to the wall than across the width,
+/// averaged over the profile heights: 1 - v(outermost bin) / mean v.
+fn wall_lag(o: &Outcome) -> f64 {
+    let p = o.observe["descent_profiles"].as_array().unwrap();
+    let lag: Vec<f64> = p
+        .iter()
+        .map(|h| {
+            let v: Vec<f64> = h["descent_m_per_s"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_f64().expect("descent in every bin"))
+                .collect();
+            1.0 - v[v.len() - 1] / (v.iter().sum::<f64>() / v.len() as f64)
+        })
+        .collect();
+    lag.iter().sum::<f64>() / lag.len() as f64
+}
+
+#[test]
+fn clump_layers_curve_less_at_the_walls_than_sphere_layers() {
+    let (spheres, mixed) = std::thread::scope(|s| {
+        let a = s.spawn(|| run("case-ib-spheres.toml"));
+        let b = s.spawn(|| run("case-ib-clumps.toml"));
+        (a.join().unwrap(), b.join().unwrap())
+    });
+    for (name, o) in [("spheres", &spheres), ("clumps", &mixed)] {
+        assert!(
+            o.mass_error < 1e-9,
+            "{name}: mass balance off by {:e} (relative)",
+            o.mass_error
+        );
+        // The rate sinks remove whole particles within their budget: at most
+        // a few clumps (one is 0.3 % of the draw) short of the set volume.
+        assert!(
+            o.removed_volume > 0.98 * o.intended_volume,
+            "{name}: the outlets removed {:.5} m3 of the {:.5} m3 they draw (the bed hung)",
+            o.removed_volume,
+            o.intended_volume
+        );
+    }
+    // The study compares the beds after the same volume has left.
+    let dv = (mixed.removed_volume - spheres.removed_volume).abs() / spheres.removed_volume;
+    assert!(dv < 0.02, "removed volumes differ by {:.1} %", 100.0 * dv);
+
+    let c_spheres = num(&spheres.observe, "mean_layer_wall_curvature_m");
+    let c_mixed = num(&mixed.observe, "mean_layer_wall_curvature_m");
+    let (c_clump_layers, n_clump_layers) = curvature(&mixed, Some(&mixed.clump_tags));
+    let (_, n_sphere_layers) = curvature(&spheres, None);
+    let (w_sphere, w_clump) = (spin(&mixed, "glass"), spin(&mixed, "glass-clumps"));
+    let (lag_spheres, lag_mixed) = (wall_lag(&spheres), wall_lag(&mixed));
+    println!(
+        "removed {:.5} / {:.5} m3; mean |wall curvature| spheres {c_spheres:.4} m ({n_sphere_layers} layers), \
+         clumps bed {c_mixed:.4} m, its clump layers {c_clump_layers:.4} m ({n_clump_layers}); \
+         spin in the clumps bed: spheres {w_sphere:.2}, clumps {w_clump:.2} rad/s (spheres-only bed {:.2}); \
+         descent lag at the wall: spheres {lag_spheres:.3}, clumps bed {lag_mixed:.3}",
+        spheres.removed_volume,
+        mixed.removed_volume,
+        spin(&spheres, "glass")
+    );
+    assert!(
+        n_clump_layers >= 4 && n_sphere_layers >= 8,
+        "too few layers measured"
+    );
+    // "much less pronounced": below three quarters of the spheres' value.
+    // The standard error of a run's mean over its layers (from the layer to
+    // layer scatter) is about 15 % of the spheres' value, so a quarter less
+    // is beyond it. (The ratio with the scenes' seed 5 was 0.34; with seeds
+    // 6 and 7 0.58 and 0.76: the margin is seed-dependent, the sign is not.)
+    assert!(
+        c_mixed < 0.75 * c_spheres,
+        "wall curvature of the clumps bed {c_mixed:.4} m is not clearly below the spheres' {c_spheres:.4} m"
+    );
+    // The clump layers alone (6 of them): the issue's criterion, noisier
+    // (ratio 0.31, 0.78, 0.91 with seeds 5, 6, 7).
+    assert!(
+        c_clump_layers < c_spheres,
+        "clump layers' wall curvature {c_clump_layers:.4} m not below the sphere layers' {c_spheres:.4} m"
+    );
+    // Seeds 5, 6, 7: spheres 0.124, 0.115, 0.125; clumps bed 0.051, 0.088, 0.071.
+    assert!(
+        lag_mixed < lag_spheres,
+        "descent next to the wall lags by {lag_mixed:.3} in the clumps bed, {lag_spheres:.3} in the spheres'"
+    );
+    // "considerably more": at least a quarter more (seeds 5-7: 1.55-1.6 x).
+    assert!(
+        w_sphere > 1.25 * w_clump,
+        "spheres spin {w_sphere:.2} rad/s, clumps {w_clump:.2} rad/s"
+    );
+}
