@@ -4,9 +4,20 @@
 //! - geometry study: the half-diameter slot, bounded by a frictionless axis
 //!   wall, grows a deadman above the tuyeres that the full-diameter slot
 //!   does not have (area ratio > 2, the deadman being the cells slower than
-//!   the scenes' `deadman_fraction` = 0.5 of the shaft mean descent);
-//! (Case Ib's "clump layers curve less at the walls" is not checked here:
-//! the reduced clump bed hangs over its outlets; docs/reproduction.md.)
+//!   the scenes' `deadman_fraction` = 0.5 of the shaft mean descent).
+//!   Ignored: not reproduced at the reduced size (0.077 m spheres, 10 across
+//!   the half diameter). The slow zone both reduced slots have is the same
+//!   wedge between the axis and the raceway at the raceway's height (z =
+//!   0.40-0.65 m: 7 vs 9 cells half vs full at seed 7, 10 vs 7 at seed 11),
+//!   below the grid this check reads; above it the axis speed straddles the
+//!   threshold from seed to seed in either slot. With smaller spheres
+//!   (0.055 m) the half slot has no slow cell above the raceway at all, and
+//!   the full slot takes ~270 s; the beds hang over the raceway
+//!   (2-3 particle widths inside the wall) in one seed of three, and in
+//!   longer or slower draws.
+//!   Numbers and the dashpot diagnosis: docs/reproduction.md;
+//! (Case Ib's "clump layers curve less at the walls" is checked in
+//! `furnace_ib.rs`.)
 //! - every run: the mass balance closes (initial + charged - removed = bed).
 
 use hoogoven_fullsim::scene::{BuiltScene, build_scene, parse_scene};
@@ -65,7 +76,7 @@ fn num(v: &Value, key: &str) -> f64 {
 /// present in (a) and (b), which has mostly disappeared in (c)". Both slots
 /// run in parallel (one core each).
 #[test]
-#[ignore = "issue 4: not reproduced with the current engine. Run against the engine before the implicit normal dashpot (418207e) the reduced half slot's deadman was 0.0313 m2 against the full slot's 0.0078 m2; with it both are 0 (shaft descent 0.0593 / 0.0575 m/s). Kept as the check to meet; docs/reproduction.md"]
+#[ignore = "issue 4: not reproduced at the reduced size. Current engine: half slot 0 vs full slot 0 m2 (seed 7; shaft descent 0.0593 / 0.0575 m/s), 0.0078 vs 0.0078 m2 (seed 11); seed 3 hangs both slots at ~11 s (0.0392 vs 0.0470 m2). The earlier pass (0.0313 vs 0.0078 m2, explicit dashpot before 418207e) held for seed 7 only: with that engine seed 11 gives 0.0157 vs 0.0157 m2 (the half-slot bed hung at 16 s). Kept as the check to meet; docs/reproduction.md"]
 fn half_slot_deadman_exceeds_twice_the_full_slot_deadman() {
     let (half, full) = std::thread::scope(|s| {
         let a = s.spawn(|| run("geometry-a-half-slot.toml"));
