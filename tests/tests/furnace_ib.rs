@@ -209,23 +209,24 @@ fn clump_layers_curve_less_at_the_walls_than_sphere_layers() {
     // The standard error of a run's mean over its layers (from the layer to
     // layer scatter) is about 15 % of the spheres' value, so a quarter less
     // is beyond it. (The ratio with the scenes' seed 5 was 0.34; with seeds
-    // 6 and 7 0.58 and 0.76: the margin is seed-dependent, the sign is not.)
+    // 6, 7, 8 0.58, 0.76, 0.43: the margin is seed-dependent, the sign is not.)
     assert!(
         c_mixed < 0.75 * c_spheres,
         "wall curvature of the clumps bed {c_mixed:.4} m is not clearly below the spheres' {c_spheres:.4} m"
     );
     // The clump layers alone (6 of them): the criterion, noisier
-    // (ratio 0.31, 0.78, 0.91 with seeds 5, 6, 7).
+    // (ratio 0.31, 0.78, 0.91, 0.58 with seeds 5, 6, 7, 8).
     assert!(
         c_clump_layers < c_spheres,
         "clump layers' wall curvature {c_clump_layers:.4} m not below the sphere layers' {c_spheres:.4} m"
     );
-    // Seeds 5, 6, 7: spheres 0.124, 0.115, 0.125; clumps bed 0.051, 0.088, 0.071.
+    // Seeds 5-8: spheres 0.124, 0.115, 0.125, 0.114; clumps bed 0.051, 0.088,
+    // 0.071, 0.070.
     assert!(
         lag_mixed < lag_spheres,
         "descent next to the wall lags by {lag_mixed:.3} in the clumps bed, {lag_spheres:.3} in the spheres'"
     );
-    // "considerably more": at least a quarter more (seeds 5-7: 1.55-1.6 x).
+    // "considerably more": at least a quarter more (seeds 5-8: 1.55-1.63 x).
     assert!(
         w_sphere > 1.25 * w_clump,
         "spheres spin {w_sphere:.2} rad/s, clumps {w_clump:.2} rad/s"
