@@ -94,6 +94,11 @@ pub struct KEpsilon {
     b: Vec<f64>,
     /// Production per unit volume (without `eps`) [W/m^3].
     prod: Vec<f64>,
+    /// Scratch: cell-centre velocities, the eddy viscosity the update
+    /// starts from, and the wall cells' fixed dissipation (NaN elsewhere).
+    vel: Vec<[f64; 3]>,
+    mu_t: Vec<f64>,
+    e_fixed: Vec<f64>,
     /// Cells at the eddy-viscosity cap at the last update.
     pub capped_cells: usize,
 }
@@ -135,6 +140,9 @@ impl KEpsilon {
             nb: vec![[(NONE, 0.0); 6]; cells],
             b: vec![0.0; cells],
             prod: vec![0.0; cells],
+            vel: vec![[0.0; 3]; cells],
+            mu_t: vec![0.0; cells],
+            e_fixed: vec![f64::NAN; cells],
             capped_cells: 0,
         }
     }
@@ -157,23 +165,21 @@ impl KEpsilon {
         let mu = s.params.viscosity;
         let rho = s.params.density;
         let cells = s.grid.cells();
-        let mu_t = match &s.eddy {
-            Some(ev) => ev.mu_t.clone(),
-            None => vec![0.0; cells],
-        };
+        match &s.eddy {
+            Some(ev) => self.mu_t.copy_from_slice(&ev.mu_t),
+            None => self.mu_t.iter_mut().for_each(|m| *m = 0.0),
+        }
         // Production: interior cells from the resolved strain, wall cells
         // from the wall function. Wall cells' dissipation is fixed.
-        let vel: Vec<[f64; 3]> = (0..cells)
-            .map(|c| {
-                if s.grid.fluid[c] {
-                    s.cell_velocity(c)
-                } else {
-                    [0.0; 3]
-                }
-            })
-            .collect();
+        for c in 0..cells {
+            self.vel[c] = if s.grid.fluid[c] {
+                s.cell_velocity(c)
+            } else {
+                [0.0; 3]
+            };
+        }
         let c_mu4 = C_MU.powf(0.25);
-        let mut e_fixed = vec![f64::NAN; cells];
+        self.e_fixed.iter_mut().for_each(|e| *e = f64::NAN);
         for c in 0..cells {
             if !s.grid.fluid[c] {
                 self.prod[c] = 0.0;
@@ -184,7 +190,7 @@ impl KEpsilon {
                     let kp = self.k[c].max(K_MIN);
                     let u_par = (0..3)
                         .filter(|&a| a != b)
-                        .map(|a| vel[c][a] * vel[c][a])
+                        .map(|a| self.vel[c][a] * self.vel[c][a])
                         .sum::<f64>()
                         .sqrt();
                     let y_star = rho * c_mu4 * kp.sqrt() * y / mu;
@@ -194,18 +200,18 @@ impl KEpsilon {
                         mu * u_par / y
                     };
                     self.prod[c] = tau * c_mu4 * kp.sqrt() / (KAPPA * y);
-                    e_fixed[c] = C_MU.powf(0.75) * kp.powf(1.5) / (KAPPA * y);
+                    self.e_fixed[c] = C_MU.powf(0.75) * kp.powf(1.5) / (KAPPA * y);
                 }
                 None => {
-                    self.prod[c] = mu_t[c] * strain_squared(&s.grid, &vel, c);
+                    self.prod[c] = self.mu_t[c] * strain_squared(&s.grid, &self.vel, c);
                 }
             }
         }
         // k, then e with the new k.
-        self.assemble(s, &mu_t, dt, SIGMA_K, true, &e_fixed);
+        self.assemble(s, dt, SIGMA_K, true);
         sweep(&s.grid, &self.ap, &self.nb, &self.b, &mut self.k);
         self.k.iter_mut().for_each(|k| *k = k.max(K_MIN));
-        self.assemble(s, &mu_t, dt, SIGMA_E, false, &e_fixed);
+        self.assemble(s, dt, SIGMA_E, false);
         sweep(&s.grid, &self.ap, &self.nb, &self.b, &mut self.e);
         self.e.iter_mut().for_each(|e| *e = e.max(E_MIN));
         self.refresh_eddy(s);
@@ -252,15 +258,7 @@ impl KEpsilon {
     }
 
     /// Assembles the rows of `k` (`is_k`) or `e` into the scratch.
-    fn assemble(
-        &mut self,
-        s: &GasSolver,
-        mu_t: &[f64],
-        dt: f64,
-        sigma: f64,
-        is_k: bool,
-        e_fixed: &[f64],
-    ) {
+    fn assemble(&mut self, s: &GasSolver, dt: f64, sigma: f64, is_k: bool) {
         let g = &s.grid;
         let mu = s.params.viscosity;
         let rho = s.params.density;
@@ -277,10 +275,10 @@ impl KEpsilon {
             if !g.fluid[c] {
                 continue;
             }
-            if !is_k && !e_fixed[c].is_nan() {
+            if !is_k && !self.e_fixed[c].is_nan() {
                 // Wall cell: dissipation from the wall function.
                 self.ap[c] = 1.0;
-                self.b[c] = e_fixed[c];
+                self.b[c] = self.e_fixed[c];
                 continue;
             }
             let eps_c = s.state.eps[c];
@@ -303,7 +301,7 @@ impl KEpsilon {
                             if o == c || !g.fluid[o] {
                                 continue;
                             }
-                            let mt = 0.5 * (mu_t[c] + mu_t[o]);
+                            let mt = 0.5 * (self.mu_t[c] + self.mu_t[o]);
                             let d = eps_f * (mu + mt / sigma) * area / g.h[a];
                             ap += d + flux.max(0.0);
                             self.nb[c][n] = (o as u32, d + (-flux).max(0.0));
@@ -311,7 +309,7 @@ impl KEpsilon {
                         }
                         FaceKind::Outlet => ap += flux.max(0.0),
                         FaceKind::Inlet(k) => {
-                            let d = 2.0 * eps_f * (mu + mu_t[c] / sigma) * area / g.h[a];
+                            let d = 2.0 * eps_f * (mu + self.mu_t[c] / sigma) * area / g.h[a];
                             let pin = inlet_phi(k as usize);
                             ap += d + flux.max(0.0);
                             b += (d + (-flux).max(0.0)) * pin;
