@@ -1,6 +1,7 @@
 //! Verification of the gas solver and its coupling (issue 5): the gas alone
-//! against plane Poiseuille flow, a fixed bed against the force balance and
-//! Ergun, the porosity mapping's volume conservation, and scene errors.
+//! against plane Poiseuille flow, k-epsilon against Dean's channel
+//! correlations, a fixed bed against the force balance and Ergun, the
+//! porosity mapping's volume conservation, and scene errors.
 //!
 //! Every number compared is analytic or a published correlation
 //! (physics.md §4-5), at the stated tolerance.
@@ -9,7 +10,9 @@ use hoogoven_core::contact::NormalForceLimit;
 use hoogoven_core::drag::ergun_pressure_gradient;
 use hoogoven_fullsim::Vec3;
 use hoogoven_fullsim::gas::porosity::{build_stencils, porosity, solid_volume};
-use hoogoven_fullsim::gas::{FaceKind, GasGrid, GasParams, GasSolver, build_gas};
+use hoogoven_fullsim::gas::{
+    FaceKind, GasGrid, GasParams, GasSolver, KEpsilon, KEpsilonParams, build_gas,
+};
 use hoogoven_fullsim::materials::{Interaction, Material, MaterialTable};
 use hoogoven_fullsim::particles::{MaterialId, NO_BODY, SphereInit};
 use hoogoven_fullsim::scene::parse_scene;
@@ -19,10 +22,14 @@ use hoogoven_fullsim::world::World;
 /// Plane Poiseuille flow between no-slip walls at x = 0 and x = H, driven
 /// by a uniform inlet at the bottom, outlet at the top; far from the inlet
 /// the profile is `w(x) = 6 U (x/H)(1 - x/H)` and `dp/dz = -12 mu U / H^2`.
-#[test]
-fn gas_alone_matches_plane_poiseuille() {
-    let (h, l, nx, nz) = (0.1, 1.0, 16usize, 40usize);
-    let (rho, mu, u_in) = (1.0, 0.01, 0.1); // Re = rho U H / mu = 1
+/// A channel between no-slip walls at x = 0 and x = H (periodic depth),
+/// uniform inflow `u_in` at the bottom, pressure outlet at the top, the gas
+/// at rest.
+fn channel_solver(
+    (h, l, nx, nz): (f64, f64, usize, usize),
+    (rho, mu, u_in): (f64, f64, f64),
+    relax_velocity: f64,
+) -> GasSolver {
     let grid = GasGrid::new(
         [nx, 1, nz],
         [0.0, 0.0, 0.0],
@@ -36,7 +43,7 @@ fn gas_alone_matches_plane_poiseuille() {
         density: rho,
         viscosity: mu,
         gravity: [0.0; 3],
-        relax_velocity: 0.8,
+        relax_velocity,
         relax_pressure: 1.0,
         no_slip: true,
         sweeps: 4,
@@ -44,6 +51,14 @@ fn gas_alone_matches_plane_poiseuille() {
     let mut s = GasSolver::new(grid, params, 1);
     s.inlet_velocity[0] = u_in;
     s.begin_step();
+    s
+}
+
+#[test]
+fn gas_alone_matches_plane_poiseuille() {
+    let (h, l, nx, nz) = (0.1, 1.0, 16usize, 40usize);
+    let (rho, mu, u_in) = (1.0, 0.01, 0.1); // Re = rho U H / mu = 1
+    let mut s = channel_solver((h, l, nx, nz), (rho, mu, u_in), 0.8);
     let mut res = 1.0;
     let mut it = 0;
     while it < 5000 && res > 1e-10 {
@@ -650,4 +665,82 @@ fn resumes_and_threads_to_the_same_bits(scene: &str, turbulent: bool) {
     assert_eq!(bits(&a.sim), bits(&b.sim), "resumed run differs");
     assert_eq!(drag(&a.sim), drag(&b.sim));
     assert_eq!(bits(&a.sim), bits(&c.sim), "two threads differ");
+}
+
+/// The standard k-epsilon model of the gas effect:
+/// fully developed turbulent flow in a plane channel against Dean's
+/// correlations (R. B. Dean, J. Fluids Eng. 100 (1978) 215), which fit the
+/// measured channel data of his survey to a few percent:
+/// - skin friction `C_f = 0.073 Re_m^(-1/4)`,
+/// - centreline over mean velocity `U_c / U_m = 1.28 Re_m^(-0.0116)`,
+///
+/// with `Re_m = U_m H / nu` over the full channel height `H`. The standard
+/// model with log-law wall functions is expected within 10 % of `C_f` when
+/// the wall cells sit at `y+` 30-300 (here about 80), and within 5 % of
+/// the velocity ratio on a grid of ten cells across.
+#[test]
+fn k_epsilon_channel_matches_dean() {
+    let (h, l, nx, nz) = (0.1, 6.0, 10usize, 120usize);
+    let (rho, mu, u) = (1.2, 1.8e-5, 5.0);
+    let re = rho * u * h / mu;
+    let mut s = channel_solver((h, l, nx, nz), (rho, mu, u), 0.7);
+    let mut turb = KEpsilon::new(
+        &s.grid,
+        KEpsilonParams {
+            intensity: 0.05,
+            length_scale: 0.07 * h,
+        },
+        u,
+    );
+    let (mut iterations, mut residual, mut k_change) = (0, 1.0, 1.0);
+    while iterations < 20_000 && (residual > 1e-7 || k_change > 1e-7) {
+        residual = s.outer_iteration(f64::INFINITY);
+        let k0: f64 = turb.k.iter().sum();
+        turb.update(&mut s, f64::INFINITY);
+        let k1: f64 = turb.k.iter().sum();
+        k_change = (k1 - k0).abs() / k1.max(1e-300);
+        iterations += 1;
+    }
+    assert!(
+        residual < 1e-6,
+        "not converged: mass residual {residual:e} after {iterations} iterations"
+    );
+    assert!(s.finite() && turb.k.iter().all(|k| k.is_finite() && *k > 0.0));
+    let g = s.grid.clone();
+    // Developed pressure gradient between z = 0.6 L and 0.9 L.
+    let (k1, k2) = ((0.6 * nz as f64) as usize, (0.9 * nz as f64) as usize);
+    let mean_p = |k: usize| (0..nx).map(|i| s.state.p[g.cell([i, 0, k])]).sum::<f64>() / nx as f64;
+    let dpdz = (mean_p(k2) - mean_p(k1)) / ((k2 - k1) as f64 * g.h[2]);
+    let tau_w = -dpdz * h / 2.0;
+    let cf = tau_w / (0.5 * rho * u * u);
+    let cf_dean = 0.073 * re.powf(-0.25);
+    // Centreline velocity: the largest cell velocity of the developed row.
+    let kc = (0.8 * nz as f64) as usize;
+    let uc = (0..nx)
+        .map(|i| s.cell_velocity(g.cell([i, 0, kc]))[2])
+        .fold(0.0, f64::max);
+    let ratio_dean = 1.28 * re.powf(-0.0116);
+    let ratio = uc / u;
+    let u_tau = (tau_w / rho).sqrt();
+    let y_plus = rho * u_tau * (0.5 * h / nx as f64) / mu;
+    let laminar = 12.0 * mu * u / (h * h);
+    eprintln!(
+        "k-epsilon channel, Re_m {re:.0}: {} iterations; C_f {cf:.5} (Dean {cf_dean:.5}, {:+.1} %); U_c/U_m {ratio:.4} (Dean {ratio_dean:.4}, {:+.1} %); wall y+ {y_plus:.0}; -dp/dz {:.3} Pa/m (laminar would be {laminar:.3})",
+        iterations,
+        100.0 * (cf / cf_dean - 1.0),
+        100.0 * (ratio / ratio_dean - 1.0),
+        -dpdz
+    );
+    assert!(
+        (30.0..300.0).contains(&y_plus),
+        "wall cells at y+ {y_plus:.0}: outside the log layer the comparison says nothing"
+    );
+    assert!(
+        (cf / cf_dean - 1.0).abs() < 0.10,
+        "C_f {cf:.5} against Dean's {cf_dean:.5}"
+    );
+    assert!(
+        (ratio / ratio_dean - 1.0).abs() < 0.05,
+        "U_c/U_m {ratio:.4} against Dean's {ratio_dean:.4}"
+    );
 }

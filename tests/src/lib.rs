@@ -18,6 +18,20 @@ use hoogoven_fullsim::world::World;
 use std::f64::consts::PI;
 use std::path::Path;
 
+/// Builds the reduced scene file `scenes/reduced/NAME` as it is (no edits),
+/// on one thread; panics with the scene error (tests only).
+pub fn load_reduced(name: &str) -> BuiltScene {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("..")
+        .join("scenes")
+        .join("reduced")
+        .join(name);
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path:?}: {e}"));
+    let file = path.display().to_string();
+    let spec = parse_scene(&text, &file).unwrap_or_else(|e| panic!("{e}"));
+    build_scene(spec, &file, path.parent().unwrap(), Some(1)).unwrap_or_else(|e| panic!("{e}"))
+}
+
 /// Parses and builds a scene given as TOML text; panics with the scene
 /// error (tests only).
 pub fn build(text: &str, name: &str) -> BuiltScene {

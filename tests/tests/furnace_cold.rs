@@ -20,31 +20,13 @@
 //! `furnace_ib.rs`.)
 //! - every run: the mass balance closes (initial + charged - removed = bed).
 
-use hoogoven_fullsim::scene::{BuiltScene, build_scene, parse_scene};
+use hoogoven_tests::load_reduced;
 use serde_json::Value;
-use std::path::{Path, PathBuf};
-
-fn scene_path(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("..")
-        .join("scenes")
-        .join("reduced")
-        .join(name)
-}
-
-/// Builds a reduced scene file as it is (no edits).
-fn load(name: &str) -> BuiltScene {
-    let path = scene_path(name);
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path:?}: {e}"));
-    let file = path.display().to_string();
-    let spec = parse_scene(&text, &file).unwrap_or_else(|e| panic!("{e}"));
-    build_scene(spec, &file, path.parent().unwrap(), Some(1)).unwrap_or_else(|e| panic!("{e}"))
-}
 
 /// Runs a reduced scene to its end; returns the observables and the mass
 /// balance check (relative error of initial + charged - removed vs the bed).
 fn run(name: &str) -> (Value, f64) {
-    let mut b = load(name);
+    let mut b = load_reduced(name);
     let steps = b.steps;
     b.sim
         .run_steps(steps)

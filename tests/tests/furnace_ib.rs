@@ -16,26 +16,8 @@
 //!
 //! The two runs take one core each, about 80-90 s of CPU each (seed 5).
 
-use hoogoven_fullsim::scene::{BuiltScene, build_scene, parse_scene};
+use hoogoven_tests::load_reduced;
 use serde_json::Value;
-use std::path::{Path, PathBuf};
-
-fn scene_path(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("..")
-        .join("scenes")
-        .join("reduced")
-        .join(name)
-}
-
-/// Builds a reduced scene file as it is (no edits).
-fn load(name: &str) -> BuiltScene {
-    let path = scene_path(name);
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path:?}: {e}"));
-    let file = path.display().to_string();
-    let spec = parse_scene(&text, &file).unwrap_or_else(|e| panic!("{e}"));
-    build_scene(spec, &file, path.parent().unwrap(), Some(1)).unwrap_or_else(|e| panic!("{e}"))
-}
 
 struct Outcome {
     observe: Value,
@@ -52,7 +34,7 @@ struct Outcome {
 }
 
 fn run(name: &str) -> Outcome {
-    let mut b = load(name);
+    let mut b = load_reduced(name);
     let steps = b.steps;
     let end = b.spec.run.end_time.expect("scene sets end_time");
     let intended_volume = b
