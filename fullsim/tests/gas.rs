@@ -66,6 +66,7 @@ fn gas_alone_matches_plane_poiseuille() {
         it += 1;
     }
     assert!(res < 1e-8, "not converged: residual {res:e} after {it}");
+    assert!(!hoogoven_fullsim::gas::output::vtr_text(&s).contains("eddy_viscosity"));
     // Mass: what enters leaves.
     assert!((s.inflow() - s.outflow()).abs() < 1e-8 * s.inflow());
     let g = s.grid.clone();
@@ -706,6 +707,9 @@ fn k_epsilon_channel_matches_dean() {
         "not converged: mass residual {residual:e} after {iterations} iterations"
     );
     assert!(s.finite() && turb.k.iter().all(|k| k.is_finite() && *k > 0.0));
+    // ParaView frames carry the eddy viscosity when (and only when) the
+    // gas is turbulent.
+    assert!(hoogoven_fullsim::gas::output::vtr_text(&s).contains("Name=\"eddy_viscosity\""));
     let g = s.grid.clone();
     // Developed pressure gradient between z = 0.6 L and 0.9 L.
     let (k1, k2) = ((0.6 * nz as f64) as usize, (0.9 * nz as f64) as usize);

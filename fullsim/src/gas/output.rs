@@ -59,6 +59,9 @@ pub fn vtr_text(sol: &GasSolver) -> String {
     });
     scalar(&mut s, "fluid", &|c| if g.fluid[c] { 1.0 } else { 0.0 });
     scalar(&mut s, "drag_coefficient", &|c| sol.state.drag_b[c]);
+    if let Some(eddy) = &sol.eddy {
+        scalar(&mut s, "eddy_viscosity", &|c| eddy.mu_t[c]);
+    }
     for (name, sup) in [("velocity", false), ("superficial_velocity", true)] {
         let _ = write!(
             s,
