@@ -384,7 +384,7 @@ def case1(variant, reduced):
         # size.
         rate *= 4.0
     if variant == "ia":
-        outlets = "A vertical throat, a sloping shaft (profile chosen: belly half-width 0.19 m); outlets: two gaps in the bottom next to the side walls."
+        outlets = "A vertical throat, a sloping shaft (profile chosen: belly half-width 0.19 m); outlets: two gaps in the bottom next to the side walls,\nopen from the start (the study opened them after the fill; a gap cannot be closed here)."
         charge = f"Initial packing {count} particles, layers of {layer_n} charged when the surface reaches the throat."
     else:
         end_time = 5.0 if reduced else 4.0
@@ -442,7 +442,11 @@ restitution {e}, static friction 0.4 (p-p) and {mu_w} (p-w), rolling friction {m
         for s, nm in ((1, "outlet-right"), (-1, "outlet-left")):
             lo = [0.19 - gap - 0.05, -0.5, -0.5] if s > 0 else [-0.25, -0.5, -0.5]
             hi = [0.25, 0.5, -0.02] if s > 0 else [-(0.19 - gap) + 0.05, 0.5, -0.02]
-            blocks.append(table("sinks", {"name": nm, "kind": "box", "min": lo, "max": hi, "reason": "outlet", "start": 1.0}, True))
+            # Open from the start: a gap cannot be closed during the fill,
+            # and with the sinks starting at 1 s a sphere that fell through
+            # a gap first fell freely below the slot and stopped the run at
+            # 1.01 s (runaway_speed).
+            blocks.append(table("sinks", {"name": nm, "kind": "box", "min": lo, "max": hi, "reason": "outlet", "start": 0.0}, True))
     else:
         # Side walls; the 0.03 m outlets in them are sink regions just
         # inside the walls at z = 0.15-0.18 m (0.15-0.21 m reduced) that
