@@ -325,11 +325,21 @@ Profile (not given in the study; chosen): as the geometry study.
     # whole cross-section of the narrow slice and emptied the bed.
     belly = 0.5 * math.radians(angle) * (0.77 ** 2 - tip ** 2)
     rate = (0.05 if reduced else 0.01) * belly * 0.6
-    blocks.append(table("sinks", {"name": "outlet", "kind": "ring", "r_in": 0.40, "r_out": 0.80, "z_min": 0.45, "z_max": 0.45 + 2.0 * across,
+    # The pocket reaches from r = 0.20 m to the wall: starting at 0.40 m it
+    # was 2-2.5 particles wide inside the bosh and the bed arched over it.
+    blocks.append(table("sinks", {"name": "outlet", "kind": "ring", "r_in": 0.20, "r_out": 0.80, "z_min": 0.45, "z_max": 0.45 + 2.0 * across,
                                   "rate": round(rate, 7), "reason": "outlet", "start": 1.5}, True))
-    blocks.append(table("charging", {"geometry": "ring", "stock_level": 2.9, "release_z": 3.0, "velocity": [0.0, 0.0, -0.5], "probe": [0.0, 0.5], "first_tag": n_layers}))
+    # Charges are inserted on a lattice between release_z and the profile's
+    # top (3.5 m), inside the slice, where a lattice level holds about four
+    # sites: with release_z 3.0 m and a check every 0.02 s a charge found
+    # room for about 2 of its particles (the column still held the last
+    # charges), so every layer fell short. A 1.45 m column and a charge at
+    # most every 1 s leave room for a whole layer.
+    blocks.append(table("charging", {"geometry": "ring", "stock_level": 2.0, "release_z": 2.05, "velocity": [0.0, 0.0, -0.5], "probe": [0.0, 0.5],
+                                     "every": 1.0, "first_tag": n_layers}))
     blocks.append("[[charging.layers]]\ntemplate = \"particle\"\nzones = [%s]\n" % fmt({"r_min": tip, "r_max": 0.56, "count": layer_n}))
-    blocks.append(furnace_observe(0.45, [2.0, 2.8], radial="cylindrical", average_from=15.0 if reduced else 50.0))
+    # Shaft band under the stock line (2.0 m).
+    blocks.append(furnace_observe(0.45, [1.65, 1.95], radial="cylindrical", average_from=15.0 if reduced else 50.0))
     blocks.append(table("output", {"series_every": 0.5, "particles_every": 5.0 if reduced else 10.0, "checkpoint_every": 20000}))
     write(("reduced/" if reduced else "") + name + ".toml", header, blocks)
 
