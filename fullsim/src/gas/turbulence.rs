@@ -153,11 +153,6 @@ impl KEpsilon {
         self.e_old.clone_from(&self.e);
     }
 
-    /// Inlet `k` and `e` for a superficial inlet speed `u` [m/s].
-    pub fn inlet(&self, u: f64) -> (f64, f64) {
-        inlet_values(self.params, u.abs())
-    }
-
     /// One update of `k` and `e` on the solver's current flow (time step
     /// `dt` [s], infinite for a steady solve), then the eddy viscosity and
     /// the wall viscosity in `s.eddy`.
