@@ -50,6 +50,11 @@ enum Command {
         /// Continue from OUT/checkpoint.bin (same bits as an uninterrupted run).
         #[arg(long)]
         resume: bool,
+        /// Run to this simulated time [s] instead of the scene's run.end_time
+        /// or run.steps. With --resume it extends a finished run: the
+        /// checkpoint must still belong to the same scene file.
+        #[arg(long, value_name = "SECONDS")]
+        until: Option<f64>,
         /// Worker threads (default: the scene's run.threads; 0 = all cores).
         #[arg(long)]
         threads: Option<usize>,
@@ -100,9 +105,10 @@ fn main() -> ExitCode {
             scene,
             out,
             resume,
+            until,
             threads,
             quiet,
-        } => run::run(scene.as_deref(), &out, resume, threads, quiet),
+        } => run::run(scene.as_deref(), &out, resume, until, threads, quiet),
         Command::Check { scene, json } => check::run(&scene, json),
         Command::Render(args) => render::run(&args),
         Command::Bench {

@@ -17,6 +17,7 @@ pub fn run(
     scene: Option<&Path>,
     out: &Path,
     resume: bool,
+    until: Option<f64>,
     threads: Option<usize>,
     quiet: bool,
 ) -> Result<(), String> {
@@ -33,7 +34,18 @@ pub fn run(
             PathBuf::from("."),
         ),
     };
-    let spec = parse_scene(&text, &name).map_err(|e| e.to_string())?;
+    let mut spec = parse_scene(&text, &name).map_err(|e| e.to_string())?;
+    if let Some(t) = until {
+        if !(t.is_finite() && t > 0.0) {
+            return Err(format!(
+                "--until {t}: the end time must be a positive number of seconds"
+            ));
+        }
+        // The scene hash stays that of the file, so a finished run's
+        // checkpoint resumes and runs on to the new end.
+        spec.run.end_time = Some(t);
+        spec.run.steps = None;
+    }
     let info = SceneInfo {
         name: spec.scene.name.clone(),
         file: name.clone(),

@@ -145,6 +145,13 @@ pub fn run_scene(
         load_checkpoint(&ckpt_path, &mut sim, &info.hash)
             .map_err(|e| RunError::Resume(e.to_string()))?;
         let t = sim.clock.time;
+        if sim.clock.step > steps {
+            return Err(RunError::Resume(format!(
+                "{}: the checkpoint is at t = {t} s (step {}), past this run's end at step {steps}; resume to a later end",
+                ckpt_path.display(),
+                sim.clock.step
+            )));
+        }
         (
             CsvSeries::open_resume(&series_path, &SERIES_COLUMNS, t)
                 .map_err(|e| out_err(&series_path, e))?,
