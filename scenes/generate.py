@@ -106,9 +106,10 @@ CASE2_MATERIALS = [
 # deadman from residence-time pictures; at 0.2 of the shaft mean the reduced
 # half slot's slow zone at the axis is a single grid cell, at 0.5 it is the
 # zone the pictures show (docs/reproduction.md gives both).
-def furnace_observe(z_min, shaft, r_max=0.77, radial="abs_x", nr=10, average_from=None):
+def furnace_observe(z_min, shaft, r_max=0.77, radial="abs_x", nr=10, average_from=None, r_min=None):
     return table("observe", {
         "radial": radial,
+        "r_min": r_min,
         "r_max": r_max,
         "z_min": z_min,
         "z_max": 3.5,
@@ -339,7 +340,9 @@ Profile (not given in the study; chosen): as the geometry study.
                                      "every": 1.0, "first_tag": n_layers}))
     blocks.append("[[charging.layers]]\ntemplate = \"particle\"\nzones = [%s]\n" % fmt({"r_min": tip, "r_max": 0.56, "count": layer_n}))
     # Shaft band under the stock line (2.0 m).
-    blocks.append(furnace_observe(0.45, [1.65, 1.95], radial="cylindrical", average_from=15.0 if reduced else 50.0))
+    # Radial bins from the cut tip, so a layer can fill them (the wall
+    # curvature needs 80 % of the bins).
+    blocks.append(furnace_observe(0.45, [1.65, 1.95], radial="cylindrical", average_from=15.0 if reduced else 50.0, r_min=tip))
     blocks.append(table("output", {"series_every": 0.5, "particles_every": 5.0 if reduced else 10.0, "checkpoint_every": 20000}))
     write(("reduced/" if reduced else "") + name + ".toml", header, blocks)
 

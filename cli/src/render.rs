@@ -511,6 +511,11 @@ fn draw_observed_field(args: &RenderArgs, name: &str) -> Result<(), String> {
     };
     let nr = num(grid, "nr")? as usize;
     let nz = num(grid, "nz")? as usize;
+    // Summaries written before observe had r_min start the grid at the axis.
+    let r_min = grid
+        .get("r_min_m")
+        .and_then(serde_json::Value::as_f64)
+        .unwrap_or(0.0);
     let (r_max, z0, z1) = (
         num(grid, "r_max_m")?,
         num(grid, "z_min_m")?,
@@ -549,7 +554,13 @@ fn draw_observed_field(args: &RenderArgs, name: &str) -> Result<(), String> {
     } else {
         (raw, "mean residence time so far [s]".to_string())
     };
-    let mut view = FieldView::new(nr, nz, Bounds::new([0.0, r_max], [z0, z1]), &values, &label);
+    let mut view = FieldView::new(
+        nr,
+        nz,
+        Bounds::new([r_min, r_max], [z0, z1]),
+        &values,
+        &label,
+    );
     view.width_px = args.width;
     if name == "descent" {
         view.range = ScalarRange::Given(0.0, 1.5);

@@ -34,7 +34,8 @@ use hoogoven_core::contact::hertz::hertz_normal_force;
 #[derive(Clone, Debug)]
 pub struct ObserveSettings {
     pub radial: RadialCoordinate,
-    /// Radial extent of the grid [m] (0..r_max).
+    /// Radial extent of the grid [m] (r_min..r_max).
+    pub r_min: f64,
     pub r_max: f64,
     pub z_min: f64,
     pub z_max: f64,
@@ -303,11 +304,12 @@ impl ObserveEffect {
                 }
                 world.bodies.pos[b]
             };
-            let r = self.s.radial.of(&pos);
-            if r >= self.s.r_max || pos.z < self.s.z_min || pos.z >= self.s.z_max {
+            if pos.z < self.s.z_min || pos.z >= self.s.z_max {
                 continue;
             }
-            let ir = (((r / self.s.r_max) * nr as f64) as usize).min(nr - 1);
+            let Some(ir) = self.radial_bin(self.s.radial.of(&pos)) else {
+                continue;
+            };
             by_tag
                 .entry(p.tag[i])
                 .or_insert_with(|| vec![Vec::new(); nr])[ir]
@@ -377,12 +379,24 @@ impl ObserveEffect {
         }
     }
 
-    fn cell(&self, p: &Vec3) -> Option<usize> {
-        let r = self.s.radial.of(p);
-        if r >= self.s.r_max || p.z < self.s.z_min || p.z >= self.s.z_max {
+    /// Width of a radial bin [m].
+    fn dr(&self) -> f64 {
+        (self.s.r_max - self.s.r_min) / self.s.nr as f64
+    }
+
+    /// Radial bin of radius `r`, or None outside r_min..r_max.
+    fn radial_bin(&self, r: f64) -> Option<usize> {
+        if !(r >= self.s.r_min && r < self.s.r_max) {
             return None;
         }
-        let ir = ((r / self.s.r_max) * self.s.nr as f64) as usize;
+        Some((((r - self.s.r_min) / self.dr()) as usize).min(self.s.nr - 1))
+    }
+
+    fn cell(&self, p: &Vec3) -> Option<usize> {
+        if p.z < self.s.z_min || p.z >= self.s.z_max {
+            return None;
+        }
+        let ir = self.radial_bin(self.s.radial.of(p))?;
         let iz =
             (((p.z - self.s.z_min) / (self.s.z_max - self.s.z_min)) * self.s.nz as f64) as usize;
         Some(iz.min(self.s.nz - 1) * self.s.nr + ir.min(self.s.nr - 1))
@@ -407,7 +421,7 @@ impl ObserveEffect {
     }
 
     fn cell_area(&self) -> f64 {
-        let dr = self.s.r_max / self.s.nr as f64;
+        let dr = self.dr();
         let dz = (self.s.z_max - self.s.z_min) / self.s.nz as f64;
         dr * dz
     }
@@ -501,11 +515,12 @@ impl ObserveEffect {
             .collect()
     }
 
-    /// Grid geometry: (nr, nz, r_max, z_min, z_max).
-    pub fn grid(&self) -> (usize, usize, f64, f64, f64) {
+    /// Grid geometry: (nr, nz, r_min, r_max, z_min, z_max).
+    pub fn grid(&self) -> (usize, usize, f64, f64, f64, f64) {
         (
             self.s.nr,
             self.s.nz,
+            self.s.r_min,
             self.s.r_max,
             self.s.z_min,
             self.s.z_max,
@@ -717,8 +732,10 @@ impl Effect for ObserveEffect {
 
     fn report(&self) -> serde_json::Value {
         let (area, _) = self.deadman();
-        let dr = self.s.r_max / self.s.nr as f64;
-        let radii: Vec<f64> = (0..self.s.nr).map(|i| (i as f64 + 0.5) * dr).collect();
+        let dr = self.dr();
+        let radii: Vec<f64> = (0..self.s.nr)
+            .map(|i| self.s.r_min + (i as f64 + 0.5) * dr)
+            .collect();
         let profiles: Vec<serde_json::Value> = self
             .s
             .profile_heights
@@ -736,7 +753,7 @@ impl Effect for ObserveEffect {
             "deadman_volume_m3": if self.s.depth > 0.0 { serde_json::json!(area * self.s.depth) } else { serde_json::Value::Null },
             "ore_share_by_radius": nan_to_null(&self.ore_share()),
             "mean_spin_rad_per_s_by_material": nan_to_null(&self.mean_spin()),
-            "grid": { "nr": self.s.nr, "nz": self.s.nz, "r_max_m": self.s.r_max, "z_min_m": self.s.z_min, "z_max_m": self.s.z_max },
+            "grid": { "nr": self.s.nr, "nz": self.s.nz, "r_min_m": self.s.r_min, "r_max_m": self.s.r_max, "z_min_m": self.s.z_min, "z_max_m": self.s.z_max },
             "descent_field_m_per_s": nan_to_null(&self.descent_field()),
             "age_field_s": nan_to_null(&self.age_field()),
             "compressive_force": self.force_report(),

@@ -1518,6 +1518,13 @@ fn build_observe(
         }
     };
     ctx.positive(&f("r_max"), o.r_max, "m")?;
+    if !(o.r_min >= 0.0 && o.r_min < o.r_max) {
+        return Err(ctx.err(
+            f("r_min"),
+            o.r_min,
+            format!("must lie in [0, r_max = {} m) [m]", o.r_max),
+        ));
+    }
     if !(o.z_min.is_finite() && o.z_max > o.z_min) {
         return Err(ctx.err(
             f("z_max"),
@@ -1576,6 +1583,7 @@ fn build_observe(
     Ok(ObserveEffect::new(
         ObserveSettings {
             radial,
+            r_min: o.r_min,
             r_max: o.r_max,
             z_min: o.z_min,
             z_max: o.z_max,

@@ -141,7 +141,11 @@ pub struct ObserveSpec {
     /// "abs_x" (slots) or "cylindrical".
     #[serde(default = "default_radial")]
     pub radial: String,
-    /// Grid extent: radius 0..r_max and z_min..z_max [m], and cells.
+    /// Grid extent: radius r_min..r_max and z_min..z_max [m], and cells.
+    /// `r_min` (default 0) starts the radial bins off the axis, for a slice
+    /// whose tip is cut away.
+    #[serde(default)]
+    pub r_min: f64,
     pub r_max: f64,
     pub z_min: f64,
     pub z_max: f64,
