@@ -532,6 +532,71 @@ CASE5 = {
     "d": ("accretion-lower-long", (2.7, 4.0, 0.12)),
     "e": ("wear-upper", (4.6, 5.8, -0.10)),
 }
+# The initial fill (on each scene's profile, the narrower side where the
+# sides differ): a coke bed of spheres up to CASE5_COKE_TOP (lattice), then
+# pellet and coke layers of the charged counts up to CASE5_FILL_TOP
+# (lattice; the insertion tests refuse sites above the profile's 6.8 m
+# end); in the reduced scene (a) the coke bed settles to 3.0 m and the
+# layers to a top at 4.25 m by 2.5 s, and charging tops the bed up to the
+# stock line by about 12 s.
+CASE5_COKE_TOP = 4.35
+CASE5_FILL_TOP = 6.8
+CASE5_RACEWAY_START = 2.0
+CASE5_CHARGE_EVERY = 0.25
+
+
+def lattice_boxes(points, z0, z1, rb, depth, margin=0.012):
+    """Lattice [[insert]] boxes of three rows each, stacked from z0 up to at
+    most z1, each as wide as the narrowest half-width of the slot over its
+    height allows and holding whole rows of sites centred on x = 0 (so the
+    left and right halves are filled alike). Returns (min, max, count) per box."""
+    a = 2.0 * rb * 1.05
+    ny = int((depth - 2.0 * rb) // a) + 1
+    out = []
+    z = z0
+    while True:
+        zt = z + 2.0 * rb + 2 * a + 1e-3
+        if zt > z1:
+            return out
+        hw = min(half_width(points, z + (zt - z) * j / 20) for j in range(21)) - margin
+        nx = int((2 * hw - 2.0 * rb) // a) + 1
+        half = 0.5 * (2.0 * rb + (nx - 1) * a) + 1e-4
+        out.append(([round(-half, 5), 0.0, round(z, 5)], [round(half, 5), depth, round(zt, 5)], nx * ny * 3))
+        z = zt + 0.5 * (a - 2.0 * rb)
+
+
+def layer_boxes(points, z0, z1, rb, depth, count, margin=0.012):
+    """One layer of about `count` particles as lattice [[insert]] boxes from
+    z0 up: the engine's cubic lattice, plus, where the periodic depth leaves
+    a gap of more than one spacing between the last site and the first one's
+    image, a second lattice offset by half a spacing in x and z, centred in
+    that gap in y (a body-centred packing, 1.5-2 times as dense, so the
+    layers settle less). Whole rows only, centred on x = 0. Returns the
+    boxes (min, max, count) and the top of the layer, or None if it does
+    not fit under z1."""
+    a = 2.0 * rb * 1.05
+    ny = int((depth - 2.0 * rb) // a) + 1
+    gap = depth - (ny - 1) * a
+    second = math.sqrt(2 * (0.5 * a) ** 2 + (0.5 * gap) ** 2) >= 2.0 * rb * 1.05
+    hw_of = lambda zb, zt: min(half_width(points, zb + (zt - zb) * j / 20) for j in range(21)) - margin
+    hw = hw_of(z0, z0 + 2 * rb + 4 * a)
+    nx = int((2 * hw - 2.0 * rb) // a) + 1
+    per_row = nx * ny + ((nx - 1) if second else 0)
+    rows = max(1, int(round(count / per_row)))
+    zt = z0 + 2.0 * rb + (rows - 1) * a + (0.5 * a if second else 0.0) + 1e-3
+    if zt > z1:
+        return None
+    hw = hw_of(z0, zt)
+    nx = int((2 * hw - 2.0 * rb) // a) + 1
+    half = 0.5 * (2.0 * rb + (nx - 1) * a) + 1e-4
+    zp = z0 + 2.0 * rb + (rows - 1) * a + 1e-3
+    boxes = [([round(-half, 5), 0.0, round(z0, 5)], [round(half, 5), depth, round(zp, 5)], nx * ny * rows)]
+    if second and nx > 1:
+        ys = rb + (ny - 1) * a + 0.5 * gap
+        h2 = half - 0.5 * a
+        boxes.append(([round(-h2, 5), round(ys - rb - 1e-4, 5), round(z0 + 0.5 * a, 5)],
+                      [round(h2, 5), round(ys + rb + 1e-4, 5), round(zp + 0.5 * a, 5)], (nx - 1) * rows))
+    return boxes, zt
 
 
 def case5(key, reduced):
@@ -543,6 +608,18 @@ def case5(key, reduced):
     coke_layer = int(round(490 * (depth / 0.12) / k ** 3))
     shrink = [0.0159, 0.0126, 0.0100, 0.0079]
     name = f"case-v-{key}-{label}"
+    # Initial coke bed: spheres of the coke, of about the pyramid's volume,
+    # sized so that whole lattice rows fit the periodic depth (a lattice of
+    # pyramids holds one per 2.1 bounding radii, 15 % solid in the reduced
+    # slot, and settles to a quarter of its height: it cannot reach the
+    # cohesive zone).
+    wc = 0.036 * k
+    a_pyr = wc - dp
+    v_pyr = 4 * sphere_volume(dp) - 6 * PI * (2 * dp + a_pyr) * (dp - a_pyr) ** 2 / 12.0
+    d_eq = (6.0 * v_pyr / PI) ** (1.0 / 3.0)
+    n_y = math.ceil(depth / (1.05 * d_eq))
+    d_bed = round(depth / (1.05 * n_y), 5)
+    rb_pyr = a_pyr * math.sqrt(6.0) / 4.0 + 0.5 * dp
     header = f"""
 Case V (Adema 2014, 4.6){', reduced' if reduced else ''}: burden descent in the full-height EBF slot (6.8 m),
 {label.replace('-', ' ')}{f' on the left wall between z = {acc[0]} and {acc[1]} m, {abs(acc[2])} m deep' if acc else ''}; no gas.
@@ -552,10 +629,18 @@ lines of an inverted-V cohesive zone and removed at the fifth; coke leaves at th
 Layers: {pel_layer} pellets, {coke_layer} coke clumps (the study: 1820 and 490 in a 0.12 m slot).
 Profile (not given in the study; chosen, as Case III): hearth half-width 0.6 m, tuyeres at 0.8 m,
 belly 0.75 m at 1.8-2.3 m, shaft to 0.48 m at the 6.4 m stock line.
+Initial fill (chosen; the cohesive zone acts from t = 0, so the bed must cover it before pellets
+reach it): a coke bed of {d_bed:.3g} m coke spheres (tag 0; about the pyramids' volume, which do not
+pack densely enough on a lattice) on a lattice up to {CASE5_COKE_TOP} m, settling to about 3.0 m, the
+top of the cohesive zone; then alternating pellet and pyramid layers of the charged counts
+(tags 1, 2, ...) on a lattice up to {CASE5_FILL_TOP} m, settling to about 4.25 m; charging (checked every
+{CASE5_CHARGE_EVERY} s, so that each layer lands before the next) tops the bed up to the stock line
+(reduced: by about 12 s).
+Raceways from {CASE5_RACEWAY_START} s, after the fill has settled.
 """
     blocks = [
         table("scene", {"name": name + ("-reduced" if reduced else ""), "description": f"Case V EBF slot, {label}" + (", reduced" if reduced else ""), "seed": 13}),
-        table("run", {"end_time": 90.0 if reduced else 400.0, "dt": round(0.25 * rayleigh(0.0079 * k, 4000.0, 1e7, 0.35), 7) if reduced else None,
+        table("run", {"end_time": 30.0 if reduced else 400.0, "dt": round(0.25 * rayleigh(0.0079 * k, 4000.0, 1e7, 0.35), 7) if reduced else None,
                       "dt_fraction": 0.2, "max_speed": 10.0, "impact_speed": 3.0}),
         table("contact", {"rolling": "epsd"}),
         table("materials", {"name": "coke", "density": 1000.0, "shear_modulus": 1e7, "poisson": 0.35}, True),
@@ -565,8 +650,9 @@ belly 0.75 m at 1.8-2.3 m, shaft to 0.48 m at the 6.4 m stock line.
         table("interactions", {"between": ["pellet", "*"], "restitution": 0.5, "static_friction": 1.0, "rolling_friction": 0.05}, True),
         table("interactions", {"between": ["pellet", "coke"], "restitution": 0.5, "static_friction": 0.88, "rolling_friction": 0.05}, True),
         table("interactions", {"between": ["wall", "wall"], "restitution": 0.5, "static_friction": 0.76, "rolling_friction": 0.05}, True),
-        table("templates", {"name": "coke", "material": "coke", "shape": "pyramid4", "diameter": dp, "width": 0.036 * k}, True),
+        table("templates", {"name": "coke", "material": "coke", "shape": "pyramid4", "diameter": dp, "width": wc}, True),
         table("templates", {"name": "pellet", "material": "pellet", "diameter": dp}, True),
+        table("templates", {"name": "coke-bed", "material": "coke", "diameter": d_bed}, True),
     ]
     wall = {"name": "furnace", "kind": "profile", "mode": "slot", "material": "wall", "points": EBF}
     if acc:
@@ -574,34 +660,54 @@ belly 0.75 m at 1.8-2.3 m, shaft to 0.48 m at the 6.4 m stock line.
     blocks.append(table("walls", wall, True))
     blocks.append(table("walls", {"name": "hearth-bottom", "kind": "plane", "material": "wall", "point": [0, 0, 0], "normal": [0, 0, 1]}, True))
     blocks.append(table("periodic", {"y": [0.0, depth]}))
-    # Start with a loose coke bed; charging tops it up with pellet and coke layers.
-    vol = lambda z0, z1: 2.0 * slot_area(EBF, z0, z1) * depth
-    vc = 0.55 * sphere_volume(0.036 * k)
-    vpel = sphere_volume(dp)
-    n_coke = int(round(0.25 * vol(0.0, 3.2) * 0.55 / vc))
-    blocks.append(table("insert", {"template": "coke", "method": "lattice", "count": n_coke, "min": [-0.75, 0.0, 0.5 * 0.036 * k], "max": [0.75, depth, 3.2 * 1.35], "tag": 0}, True))
-    # Layers above come from charging (the stock line is far below at the start).
+    # The fill is computed on the clean profile and, where an accretion
+    # narrows the left side, on the narrower of the two sides.
+    prof = [[min(half_width(EBF, z), half_width(wall.get("points_left", EBF), z)), z] for z in
+            sorted(set(p[1] for p in EBF + wall.get("points_left", EBF)))]
+    sc = k / 3.0
+    for lo, hi, n in lattice_boxes(prof, 0.005, CASE5_COKE_TOP, 0.5 * d_bed, depth):
+        blocks.append(table("insert", {"template": "coke-bed", "method": "lattice", "count": n, "min": lo, "max": hi, "tag": 0}, True))
     tag = 1
+    # Alternating layers of the charged counts, one tag each.
+    z0 = CASE5_COKE_TOP + 0.01
+    while True:
+        tpl, rb, cnt = ("pellet", 0.5 * dp, pel_layer) if tag % 2 == 1 else ("coke", rb_pyr, coke_layer)
+        got = layer_boxes(prof, z0, CASE5_FILL_TOP, rb, depth, cnt)
+        if not got:
+            break
+        for lo, hi, n in got[0]:
+            blocks.append(table("insert", {"template": tpl, "method": "lattice", "count": n, "min": lo, "max": hi, "tag": tag}, True))
+        z0 = got[1] + 0.005
+        tag += 1
+    # Layers above come from charging.
     for s in (1, -1):
         lo = [0.35, -1.0, 0.8] if s > 0 else [-0.61, -1.0, 0.8]
         hi = [0.61, 1.0, 1.15] if s > 0 else [-0.35, 1.0, 1.15]
-        # Raceways: coke at a rate that descends the shaft by ~2 cm/s (reduced: 5 cm/s).
-        rate = (0.05 if reduced else 0.02) * 0.75 * depth * 0.55 * 0.5
+        # Raceways: coke at a rate that descends the belly (1.5 m wide) by
+        # ~2 cm/s (reduced: 5 cm/s) in coke alone, at 0.55 solid; half each.
+        # (This was 0.75 m wide, half the belly, so half the rate: a 1.2 cm/s
+        # descent of the reduced bed below the cohesive zone.)
+        rate = (0.05 if reduced else 0.02) * 1.5 * depth * 0.55 * 0.5
         blocks.append(table("sinks", {"name": "raceway-right" if s > 0 else "raceway-left", "kind": "box", "min": lo, "max": hi,
-                                      "materials": ["coke"], "rate": rate, "reason": "raceway", "start": 1.0}, True))
+                                      "materials": ["coke"], "rate": rate, "reason": "raceway", "start": CASE5_RACEWAY_START}, True))
     # Inverted V: top 3.4 m under the stock line at the axis, root 0.95 m
     # lower at the wall, 0.3 m thick: five lines 0.075 m apart.
     top = 6.4 - 3.4
     lines = [[[0.0, round(top - 0.075 * j, 4)], [0.7, round(top - 0.95 - 0.075 * j, 4)]] for j in range(5)]
     blocks.append("[cohesive_zone]\nmaterial = \"pellet\"\nlines = [\n%s\n]\ndiameters = %s\n" % (
         ",\n".join("  " + fmt(l) for l in lines), fmt([round(x * k, 5) for x in shrink])))
-    blocks.append(table("charging", {"stock_level": 6.2, "release_z": 6.3, "velocity": [0.0, 0.0, -0.5], "probe": [0.0, 0.4], "first_tag": tag}))
+    # Released from 6.24 m: a coke layer needs five lattice levels of three
+    # pyramids a side (0.125 m apart), and sites above the profile's end
+    # (6.8 m) are refused; from 6.3 m only four fitted and every coke layer
+    # was 24 pyramids instead of 27.
+    blocks.append(table("charging", {"stock_level": 6.2, "release_z": 6.24, "velocity": [0.0, 0.0, -0.5], "probe": [0.0, 0.4],
+                                     "every": CASE5_CHARGE_EVERY, "first_tag": tag}))
     blocks.append("[[charging.layers]]\ntemplate = \"pellet\"\nzones = [%s]\n" % fmt({"r_min": 0.12, "r_max": 0.45, "count": pel_layer}))
     blocks.append("[[charging.layers]]\ntemplate = \"coke\"\nzones = [%s]\n" % fmt({"r_min": 0.0, "r_max": 0.45, "count": coke_layer}))
     blocks.append(table("observe", {"radial": "abs_x", "r_max": 0.75, "z_min": 1.15, "z_max": 6.8, "nr": 10, "nz": 38,
                                     "profile_heights": [3.5, 4.5, 5.5], "band": 0.1, "shaft": [4.0, 6.0], "ore": "pellet",
-                                    "average_from": 20.0 if reduced else 80.0, "every": 0.05, "hearth": [0.0, 0.8]}))
-    blocks.append(table("output", {"series_every": 0.5, "particles_every": 5.0 if reduced else 10.0, "checkpoint_every": 20000}))
+                                    "average_from": 10.0 if reduced else 80.0, "every": 0.05, "hearth": [0.0, 0.8]}))
+    blocks.append(table("output", {"series_every": 0.5, "particles_every": 2.5 if reduced else 10.0, "checkpoint_every": 20000}))
     write(("reduced/" if reduced else "") + name + ".toml", header, blocks)
 
 
