@@ -32,6 +32,72 @@ pub fn load_reduced(name: &str) -> BuiltScene {
     build_scene(spec, &file, path.parent().unwrap(), Some(1)).unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// What a furnace scene run to its end reports: the observables and the
+/// mass and volume books the cold-flow findings are checked with.
+pub struct FurnaceOutcome {
+    /// `observables.observe` of the run.
+    pub observe: serde_json::Value,
+    /// Relative error of initial + charged - removed against the bed mass.
+    pub mass_error: f64,
+    /// Solid volume the sinks removed [m^3].
+    pub removed_volume: f64,
+    /// Volume the rate-controlled sinks are set to draw, the sum of rate x
+    /// (end - start) [m^3] (outlets without a rate count 0).
+    pub intended_volume: f64,
+    /// Material names, in the order of the per-material statistics.
+    pub materials: Vec<String>,
+}
+
+/// Runs the reduced scene `scenes/reduced/NAME` to its end on one thread;
+/// panics on an anomaly (tests only).
+pub fn run_reduced_furnace(name: &str) -> FurnaceOutcome {
+    let mut b = load_reduced(name);
+    let steps = b.steps;
+    let end = steps as f64 * b.sim.settings.dt;
+    let intended_volume = b
+        .spec
+        .sinks
+        .iter()
+        .map(|s| s.rate.unwrap_or(0.0) * (end - s.start).max(0.0))
+        .sum();
+    let materials = b.spec.materials.iter().map(|m| m.name.clone()).collect();
+    b.sim
+        .run_steps(steps)
+        .unwrap_or_else(|a| panic!("{name}: anomaly {a:?}"));
+    let sim = &b.sim;
+    let report = |effect: &str| {
+        sim.effects()
+            .iter()
+            .find(|e| e.name() == effect)
+            .map(|e| e.report())
+            .unwrap_or_else(|| panic!("{name}: no {effect} effect"))
+    };
+    let removed_volume = report("sinks")
+        .as_array()
+        .expect("sink list")
+        .iter()
+        .map(|s| obs_num(s, "removed_volume_m3"))
+        .sum();
+    let mb = &sim.world.mass_balance;
+    let removed =
+        mb.removed_outlet + mb.removed_raceway + mb.removed_cohesive + mb.removed_out_of_domain;
+    let bed = sim.world.total_mass();
+    FurnaceOutcome {
+        observe: report("observe"),
+        mass_error: (mb.initial + mb.charged - removed - bed).abs() / bed,
+        removed_volume,
+        intended_volume,
+        materials,
+    }
+}
+
+/// A number of a JSON report; panics naming the key when missing or null.
+pub fn obs_num(v: &serde_json::Value, key: &str) -> f64 {
+    v.get(key)
+        .and_then(serde_json::Value::as_f64)
+        .unwrap_or_else(|| panic!("observable {key} missing or null in {v}"))
+}
+
 /// Parses and builds a scene given as TOML text; panics with the scene
 /// error (tests only).
 pub fn build(text: &str, name: &str) -> BuiltScene {

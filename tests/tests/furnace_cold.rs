@@ -20,38 +20,15 @@
 //! `furnace_ib.rs`.)
 //! - every run: the mass balance closes (initial + charged - removed = bed).
 
-use hoogoven_tests::load_reduced;
+use hoogoven_tests::{load_reduced, obs_num as num, run_reduced_furnace};
 use serde_json::Value;
 
 /// Runs a reduced scene to its end; returns the observables and the mass
 /// balance check (relative error of initial + charged - removed vs the bed).
 fn run(name: &str) -> (Value, f64) {
-    let mut b = load_reduced(name);
-    let steps = b.steps;
-    b.sim
-        .run_steps(steps)
-        .unwrap_or_else(|a| panic!("{name}: anomaly {a:?}"));
-    let sim = &b.sim;
-    let obs = sim
-        .effects()
-        .iter()
-        .find(|e| e.name() == "observe")
-        .map(|e| e.report())
-        .unwrap_or_else(|| panic!("{name}: no observe effect"));
-    let mb = &sim.world.mass_balance;
-    let removed =
-        mb.removed_outlet + mb.removed_raceway + mb.removed_cohesive + mb.removed_out_of_domain;
-    let expected = mb.initial + mb.charged - removed;
-    let bed = sim.world.total_mass();
-    let err = (expected - bed).abs() / bed;
-    assert!(removed > 0.0, "{name}: nothing left the bed");
-    (obs, err)
-}
-
-fn num(v: &Value, key: &str) -> f64 {
-    v.get(key)
-        .and_then(Value::as_f64)
-        .unwrap_or_else(|| panic!("observable {key} missing or null in {v}"))
+    let o = run_reduced_furnace(name);
+    assert!(o.removed_volume > 0.0, "{name}: nothing left the bed");
+    (o.observe, o.mass_error)
 }
 
 /// Geometry study (4.3.3): "There is a clearly distinguishable deadman
@@ -87,5 +64,86 @@ fn half_slot_deadman_exceeds_twice_the_full_slot_deadman() {
     assert!(
         a_half > 2.0 * a_full,
         "deadman of the half-diameter slot {a_half:.4} m2 is not more than twice the full slot's {a_full:.4} m2"
+    );
+}
+
+/// Where the spheres of the initial fill (tags below the first charged
+/// layer) are: their count, their mean |x| and their highest centre [m].
+fn initial_fill(sim: &hoogoven_fullsim::sim::Simulation, first_tag: u32) -> (usize, f64, f64) {
+    let p = &sim.world.particles;
+    let (mut n, mut ax, mut top) = (0, 0.0, f64::NEG_INFINITY);
+    for i in 0..p.owned() {
+        if p.tag[i] < first_tag {
+            n += 1;
+            ax += p.pos[i].x.abs();
+            top = top.max(p.pos[i].z);
+        }
+    }
+    (n, ax / n.max(1) as f64, top)
+}
+
+/// Case Ia (4.3.1, after Zhou et al. 2005): "plug flow at the top" and "a
+/// low-velocity zone at the bottom centre that later disappears". The
+/// reduced lab slot (0.02 m spheres, outlet gaps next to the side walls) is
+/// run for 6 s of its 12:
+/// - plug flow: the time-averaged descent across the width at z = 0.6 m
+///   (the vertical throat, averaged from 2 s) is flat within 10 % (fastest
+///   over slowest bin);
+/// - the slow zone: at 2 s the last of the initial fill sits at the bottom
+///   centre (its mean |x| within the inner half of the 0.19 m half-width,
+///   all of it below 0.25 m, while the gaps are at |x| > 0.11 m), and it
+///   drains: by 6 s fewer than half of those spheres remain.
+/// About 2-3 minutes of one core.
+#[test]
+fn case_ia_plug_flow_at_the_top_and_a_bottom_slow_zone_that_drains() {
+    use hoogoven_tests::run_for;
+    let mut b = load_reduced("case-ia.toml");
+    let first_tag = b.spec.charging.as_ref().expect("Case Ia charges").first_tag;
+    run_for(&mut b.sim, 2.0);
+    let (n2, ax2, top2) = initial_fill(&b.sim, first_tag);
+    run_for(&mut b.sim, 4.0);
+    let (n6, ax6, top6) = initial_fill(&b.sim, first_tag);
+    let sim = &b.sim;
+    let obs = sim
+        .effects()
+        .iter()
+        .find(|e| e.name() == "observe")
+        .map(|e| e.report())
+        .expect("observe effect");
+    let profile: Vec<f64> = obs["descent_profiles"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| (num(p, "z_m") - 0.6).abs() < 1e-9)
+        .expect("a profile at z = 0.6 m")["descent_m_per_s"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(Value::as_f64)
+        .collect();
+    let (lo, hi) = profile
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(a, b), v| (a.min(*v), b.max(*v)));
+    eprintln!(
+        "Case Ia: descent at z = 0.6 m by |x| {profile:.3?} m/s (fastest / slowest {:.3}); \
+         initial fill at 2 s: {n2} spheres, mean |x| {ax2:.3} m, top {top2:.3} m; at 6 s: {n6}, {ax6:.3} m, {top6:.3} m",
+        hi / lo
+    );
+    assert!(
+        profile.len() >= 4,
+        "the throat's bins are occupied: {profile:?}"
+    );
+    assert!(lo > 0.0, "the top descends: {profile:?}");
+    assert!(
+        hi < 1.10 * lo,
+        "not plug flow at z = 0.6 m: {profile:?} m/s"
+    );
+    assert!(
+        n2 > 0 && ax2 < 0.5 * 0.19 && top2 < 0.25,
+        "at 2 s the initial fill left is not a slow zone at the bottom centre: {n2} spheres, mean |x| {ax2:.3} m, top {top2:.3} m"
+    );
+    assert!(
+        2 * n6 < n2,
+        "the slow zone does not drain: {n2} initial spheres at 2 s, {n6} at 6 s"
     );
 }

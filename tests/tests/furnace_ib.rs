@@ -16,34 +16,23 @@
 //!
 //! The two runs take one core each, about 80-90 s of CPU each (seed 5).
 
-use hoogoven_tests::load_reduced;
-use serde_json::Value;
+use hoogoven_tests::{FurnaceOutcome, load_reduced, obs_num as num, run_reduced_furnace};
 
 struct Outcome {
-    observe: Value,
-    /// Relative error of initial + charged - removed against the bed mass.
-    mass_error: f64,
-    /// Solid volume the outlets removed [m^3].
-    removed_volume: f64,
-    /// Volume the outlets are set to draw: sum of rate x (end - start) [m^3].
-    intended_volume: f64,
-    /// Index of each material by name (the spin statistics' order).
-    materials: Vec<String>,
+    run: FurnaceOutcome,
     /// Tags of the charged clump layers.
     clump_tags: Vec<u64>,
 }
 
+impl std::ops::Deref for Outcome {
+    type Target = FurnaceOutcome;
+    fn deref(&self) -> &FurnaceOutcome {
+        &self.run
+    }
+}
+
 fn run(name: &str) -> Outcome {
-    let mut b = load_reduced(name);
-    let steps = b.steps;
-    let end = b.spec.run.end_time.expect("scene sets end_time");
-    let intended_volume = b
-        .spec
-        .sinks
-        .iter()
-        .map(|s| s.rate.expect("rate-controlled outlets") * (end - s.start))
-        .sum();
-    let materials: Vec<String> = b.spec.materials.iter().map(|m| m.name.clone()).collect();
+    let b = load_reduced(name);
     let clumpy: Vec<bool> = {
         let c = b.spec.charging.as_ref().expect("scene charges layers");
         c.layers
@@ -64,43 +53,11 @@ fn run(name: &str) -> Outcome {
         .filter(|k| clumpy[*k as usize % clumpy.len()])
         .map(|k| first_tag + k)
         .collect();
-    b.sim
-        .run_steps(steps)
-        .unwrap_or_else(|a| panic!("{name}: anomaly {a:?}"));
-    let sim = &b.sim;
-    let report = |effect: &str| {
-        sim.effects()
-            .iter()
-            .find(|e| e.name() == effect)
-            .map(|e| e.report())
-            .unwrap_or_else(|| panic!("{name}: no {effect} effect"))
-    };
-    let observe = report("observe");
-    let removed_volume = report("sinks")
-        .as_array()
-        .expect("sink list")
-        .iter()
-        .map(|s| num(s, "removed_volume_m3"))
-        .sum();
-    let mb = &sim.world.mass_balance;
-    let removed =
-        mb.removed_outlet + mb.removed_raceway + mb.removed_cohesive + mb.removed_out_of_domain;
-    let expected = mb.initial + mb.charged - removed;
-    let bed = sim.world.total_mass();
+    drop(b);
     Outcome {
-        observe,
-        mass_error: (expected - bed).abs() / bed,
-        removed_volume,
-        intended_volume,
-        materials,
+        run: run_reduced_furnace(name),
         clump_tags,
     }
-}
-
-fn num(v: &Value, key: &str) -> f64 {
-    v.get(key)
-        .and_then(Value::as_f64)
-        .unwrap_or_else(|| panic!("observable {key} missing or null in {v}"))
 }
 
 /// Mean spin [rad/s] of one material.
