@@ -302,6 +302,13 @@ pub fn build_scene(
     let sim = Simulation::new(world, settings, effects)
         .map_err(|e| ctx.err("run.threads", spec.run.threads, e))?;
     derived.effects = effect_list(&sim, rolling);
+    // The gas effect carries its turbulence model as an option, not an
+    // effect of its own: name it where the effects are listed.
+    if spec.gas.as_ref().is_some_and(|g| g.turbulence.is_some()) {
+        for e in derived.effects.iter_mut().filter(|e| *e == "gas") {
+            *e = "gas + k-epsilon".into();
+        }
+    }
     let steps = derived.steps;
     Ok(BuiltScene {
         sim,
