@@ -748,3 +748,45 @@ fn k_epsilon_channel_matches_dean() {
         "U_c/U_m {ratio:.4} against Dean's {ratio_dean:.4}"
     );
 }
+
+/// A cell the furnace wall cuts: its open fraction is the share of it
+/// inside the walls (to the 1/8 resolution of the sampling), and a bed of
+/// one solid fraction in the open part gives the same porosity there as in
+/// an uncut cell (over the whole cell it would read far more porous).
+#[test]
+fn a_cell_cut_by_the_wall_has_the_porosity_of_its_open_part() {
+    // Cells 0.25 m wide in x; the wall at x = 0.70 m cuts the third column
+    // (0.50-0.75 m, centre inside) with 80 % of it inside, the fourth
+    // (centre 0.875 m) is masked.
+    let grid = GasGrid::new(
+        [4, 1, 4],
+        [0.0, 0.0, 0.0],
+        [1.0, 0.1, 1.0],
+        [false, true, false],
+        (2, true),
+        &|c| c[0] < 0.70,
+        &|_| None,
+    );
+    let v = grid.cell_volume();
+    for k in 0..4 {
+        let full = grid.cell([1, 0, k]);
+        let cut = grid.cell([2, 0, k]);
+        let masked = grid.cell([3, 0, k]);
+        assert_eq!(grid.open[full], 1.0);
+        assert!(
+            (grid.open[cut] - 0.8).abs() <= 0.125,
+            "open fraction {} of the cut cell, 0.8 inside",
+            grid.open[cut]
+        );
+        assert!(!grid.fluid[masked] && grid.open[masked] == 0.0);
+    }
+    // Solid fraction 0.6 of what is open in every cell.
+    let solid: Vec<f64> = (0..grid.cells()).map(|c| 0.6 * grid.open[c] * v).collect();
+    let mut eps = Vec::new();
+    porosity(&grid, &solid, 0.1, &mut eps);
+    for k in 0..4 {
+        let (full, cut) = (grid.cell([1, 0, k]), grid.cell([2, 0, k]));
+        assert!((eps[full] - 0.4).abs() < 1e-12, "uncut cell: {}", eps[full]);
+        assert!((eps[cut] - 0.4).abs() < 1e-12, "cut cell: {}", eps[cut]);
+    }
+}

@@ -63,6 +63,9 @@ impl FaceSet {
     }
 }
 
+/// Sample points per axis of a cell's open fraction (`GasGrid::open`).
+pub const OPEN_SAMPLES: usize = 8;
+
 /// The structured grid.
 #[derive(Clone, Debug)]
 pub struct GasGrid {
@@ -74,8 +77,13 @@ pub struct GasGrid {
     /// Cell size [m].
     pub h: [f64; 3],
     pub periodic: [bool; 3],
-    /// Whether each cell is inside the furnace.
+    /// Whether each cell is inside the furnace (its centre is).
     pub fluid: Vec<bool>,
+    /// Share of each fluid cell's volume inside the furnace, from
+    /// `OPEN_SAMPLES` points per cut axis (1 for cells the walls do not
+    /// cut; 0 for masked cells). The porosity of a cell the furnace wall
+    /// cuts is that of its open part.
+    pub open: Vec<f64>,
     /// Faces normal to x, y, z.
     pub faces: [FaceSet; 3],
     /// Outlet side: axis and whether it is the upper end.
@@ -111,11 +119,21 @@ impl GasGrid {
             h,
             periodic,
             fluid: Vec::new(),
+            open: Vec::new(),
             faces: [empty.clone(), empty.clone(), empty],
             outlet,
         };
         let cells = n[0] * n[1] * n[2];
         g.fluid = (0..cells).map(|c| inside(g.cell_centre(c))).collect();
+        g.open = (0..cells)
+            .map(|c| {
+                if g.fluid[c] {
+                    g.open_fraction(c, inside)
+                } else {
+                    0.0
+                }
+            })
+            .collect();
         for a in 0..3 {
             let mut dims = n;
             if !periodic[a] {
@@ -150,6 +168,31 @@ impl GasGrid {
             g.faces[a] = fs;
         }
         g
+    }
+
+    /// Share of cell `c` inside the furnace: the share of a regular lattice
+    /// of sample points (`OPEN_SAMPLES` per axis with more than one cell,
+    /// one across a one-cell-deep axis) that `inside` accepts; at least one
+    /// sample's worth, since the centre is inside.
+    fn open_fraction(&self, c: usize, inside: &dyn Fn([f64; 3]) -> bool) -> f64 {
+        let p = self.cell_position(c);
+        let m = self.n.map(|n| if n > 1 { OPEN_SAMPLES } else { 1 });
+        let (mut hit, mut all) = (0usize, 0usize);
+        for k in 0..m[2] {
+            for j in 0..m[1] {
+                for i in 0..m[0] {
+                    let q = [i, j, k];
+                    let x = [0, 1, 2].map(|a| {
+                        self.min[a] + (p[a] as f64 + (q[a] as f64 + 0.5) / m[a] as f64) * self.h[a]
+                    });
+                    all += 1;
+                    if inside(x) {
+                        hit += 1;
+                    }
+                }
+            }
+        }
+        hit.max(1) as f64 / all as f64
     }
 
     /// Number of cells.

@@ -173,6 +173,11 @@ pub fn solid_volume(grid: &GasGrid, st: &Stencils, volume: &[f64], out: &mut Vec
 
 /// Porosity of every cell from its solid volume, clamped below at
 /// `eps_min`; masked cells get 1. Returns the number of clamped cells.
+///
+/// A cell the furnace wall cuts holds burden only in its open part, so its
+/// porosity is that of the open part, 1 - solid / (open x V): over the
+/// whole cell the wall's side would count as void, and the gas would
+/// channel along a sloping wall through cells half empty of burden.
 pub fn porosity(grid: &GasGrid, solid: &[f64], eps_min: f64, eps: &mut Vec<f64>) -> usize {
     let v = grid.cell_volume();
     eps.clear();
@@ -182,7 +187,7 @@ pub fn porosity(grid: &GasGrid, solid: &[f64], eps_min: f64, eps: &mut Vec<f64>)
         if !grid.fluid[c] {
             continue;
         }
-        let e = 1.0 - solid[c] / v;
+        let e = 1.0 - solid[c] / (v * grid.open[c]);
         if e < eps_min {
             clamped += 1;
             eps[c] = eps_min;
