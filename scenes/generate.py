@@ -274,7 +274,11 @@ SIDE_INNER = '"inner" walls, static friction 0.001 and rolling friction 0.5 (imi
 
 
 def case2(shape, physical_walls, reduced):
-    k = 2.5 if reduced else 1.0
+    # Reduced: particles twice the study's. At 2.5x the hearth channel
+    # between the cut tip (r = 0.315 m) and the hearth wall (0.50 m) was 3.4
+    # particles wide, and the beds jammed in the bosh above it (spheres and
+    # elongated alike, 40 s runs); at 2x it is 5.6 particles wide.
+    k = 2.0 if reduced else 1.0
     kind, dm, width = SHAPES[shape]
     dm *= k
     width = width * k if width else None
@@ -334,11 +338,14 @@ Profile (not given in the study; chosen): as the geometry study.
     # top (3.5 m), inside the slice, where a lattice level holds about four
     # sites: with release_z 3.0 m and a check every 0.02 s a charge found
     # room for about 2 of its particles (the column still held the last
-    # charges), so every layer fell short. A 1.45 m column and a charge at
-    # most every 1 s leave room for a whole layer.
+    # charges), so every layer fell short. A 1.45 m column, a charge at most
+    # every 0.5 s (the time a charge takes to fall out of the column) and a
+    # zone across the width at the stock line (0.73 m) leave room for a
+    # whole layer: with the zone to 0.56 m the elongated particles found 17
+    # sites a charge and drained the bed faster than it was charged.
     blocks.append(table("charging", {"geometry": "ring", "stock_level": 2.0, "release_z": 2.05, "velocity": [0.0, 0.0, -0.5], "probe": [0.0, 0.5],
-                                     "every": 1.0, "first_tag": n_layers}))
-    blocks.append("[[charging.layers]]\ntemplate = \"particle\"\nzones = [%s]\n" % fmt({"r_min": tip, "r_max": 0.56, "count": layer_n}))
+                                     "every": 0.5, "first_tag": n_layers}))
+    blocks.append("[[charging.layers]]\ntemplate = \"particle\"\nzones = [%s]\n" % fmt({"r_min": tip, "r_max": 0.70, "count": layer_n}))
     # Shaft band under the stock line (2.0 m).
     # Radial bins from the cut tip, so a layer can fill them (the wall
     # curvature needs 80 % of the bins).

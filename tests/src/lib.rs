@@ -48,11 +48,11 @@ pub struct FurnaceOutcome {
     pub materials: Vec<String>,
 }
 
-/// Runs the reduced scene `scenes/reduced/NAME` to its end on one thread;
-/// panics on an anomaly (tests only).
-pub fn run_reduced_furnace(name: &str) -> FurnaceOutcome {
+/// Runs the reduced scene `scenes/reduced/NAME` on one thread to its end,
+/// or to `until` seconds; panics on an anomaly (tests only).
+pub fn run_reduced_furnace(name: &str, until: Option<f64>) -> FurnaceOutcome {
     let mut b = load_reduced(name);
-    let steps = b.steps;
+    let steps = until.map_or(b.steps, |t| (t / b.sim.settings.dt).round() as u64);
     let end = steps as f64 * b.sim.settings.dt;
     let intended_volume = b
         .spec

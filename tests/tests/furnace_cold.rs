@@ -26,7 +26,7 @@ use serde_json::Value;
 /// Runs a reduced scene to its end; returns the observables and the mass
 /// balance check (relative error of initial + charged - removed vs the bed).
 fn run(name: &str) -> (Value, f64) {
-    let o = run_reduced_furnace(name);
+    let o = run_reduced_furnace(name, None);
     assert!(o.removed_volume > 0.0, "{name}: nothing left the bed");
     (o.observe, o.mass_error)
 }
@@ -145,5 +145,91 @@ fn case_ia_plug_flow_at_the_top_and_a_bottom_slow_zone_that_drains() {
     assert!(
         2 * n6 < n2,
         "the slow zone does not drain: {n2} initial spheres at 2 s, {n6} at 6 s"
+    );
+}
+
+/// Mean signed wall curvature [m] (wall height minus the layer's mean
+/// height; positive when the layer rises at the wall) of the layers whose
+/// mean height lies in `[z0, z1]`, and how many there are.
+fn wall_rise(observe: &Value, z0: f64, z1: f64) -> (f64, usize) {
+    let layers = observe["layers"].as_array().expect("layers");
+    let mean_height = |tag: u64| {
+        let l = layers
+            .iter()
+            .find(|l| l["tag"].as_u64() == Some(tag))
+            .expect("a curvature's layer");
+        let z: Vec<f64> = l["z_by_radius_m"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter_map(Value::as_f64)
+            .collect();
+        z.iter().sum::<f64>() / z.len() as f64
+    };
+    let c: Vec<f64> = observe["layer_wall_curvature_m"]
+        .as_array()
+        .expect("curvatures")
+        .iter()
+        .filter(|l| {
+            let z = mean_height(l["tag"].as_u64().unwrap());
+            z >= z0 && z <= z1
+        })
+        .map(|l| num(l, "curvature_m"))
+        .collect();
+    (c.iter().sum::<f64>() / c.len().max(1) as f64, c.len())
+}
+
+/// Case II (4.3.2): "spheres give strongly upward-curving layers at the
+/// wall [...]; the more non-spherical, the flatter the layers". The reduced
+/// pie slice (particles 2x, layers of 188) with spheres and with the
+/// elongated 3-sphere clumps (the cheapest non-spherical shape), run for
+/// 30 s of their 40 in parallel (one core each):
+/// - both beds flow: the outlet draws the volume it is set to (the beds of
+///   the earlier 2.5x scenes jammed in the bosh) and the mass balance closes;
+/// - in the belly and lower shaft (layers whose mean height is 0.8-1.6 m,
+///   between the outlet and the stock line's reach) sphere layers rise at
+///   the wall, and the elongated particles' layers rise less than half as
+///   much.
+/// The study's second finding, "the larger the deadman", is not checked:
+/// neither reduced bed has a deadman (0 m2 both).
+#[test]
+fn case_ii_sphere_layers_rise_at_the_wall_and_elongated_layers_are_flatter() {
+    let (spheres, elongated) = std::thread::scope(|s| {
+        let a = s.spawn(|| run_reduced_furnace("case-ii-pie-spheres.toml", Some(30.0)));
+        let b = s.spawn(|| run_reduced_furnace("case-ii-pie-elongated.toml", Some(30.0)));
+        (a.join().unwrap(), b.join().unwrap())
+    });
+    for (name, o) in [("spheres", &spheres), ("elongated", &elongated)] {
+        assert!(
+            o.mass_error < 1e-9,
+            "{name}: mass balance off by {:e} (relative)",
+            o.mass_error
+        );
+        assert!(
+            o.removed_volume > 0.98 * o.intended_volume,
+            "{name}: the outlet removed {:.4} m3 of the {:.4} m3 it draws (the bed hung)",
+            o.removed_volume,
+            o.intended_volume
+        );
+    }
+    let (rise_s, n_s) = wall_rise(&spheres.observe, 0.8, 1.6);
+    let (rise_e, n_e) = wall_rise(&elongated.observe, 0.8, 1.6);
+    eprintln!(
+        "Case II: wall rise of the layers at 0.8-1.6 m: spheres {rise_s:.3} m ({n_s} layers), \
+         elongated {rise_e:.3} m ({n_e} layers); deadman {} / {} m2; shaft descent {:.3} / {:.3} m/s",
+        num(&spheres.observe, "deadman_area_m2"),
+        num(&elongated.observe, "deadman_area_m2"),
+        num(&spheres.observe, "shaft_mean_descent_m_per_s"),
+        num(&elongated.observe, "shaft_mean_descent_m_per_s"),
+    );
+    assert!(n_s >= 2 && n_e >= 2, "too few layers measured");
+    // "strongly upward-curving": the rise exceeds a particle diameter (0.044 m).
+    assert!(
+        rise_s > 0.044,
+        "sphere layers rise {rise_s:.3} m at the wall"
+    );
+    assert!(
+        rise_e < 0.5 * rise_s,
+        "elongated layers rise {rise_e:.3} m at the wall, spheres' {rise_s:.3} m"
     );
 }
