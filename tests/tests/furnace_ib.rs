@@ -55,7 +55,7 @@ fn run(name: &str) -> Outcome {
         .collect();
     drop(b);
     Outcome {
-        run: run_reduced_furnace(name),
+        run: run_reduced_furnace(name, None),
         clump_tags,
     }
 }
