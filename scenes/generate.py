@@ -611,8 +611,11 @@ def case5(key, reduced):
     label, acc = CASE5[key]
     dp = 0.02 * k
     depth = 0.12 * (1.5 if reduced else 1.0)
-    pel_layer = int(round(1820 * (depth / 0.12) / k ** 3))
-    coke_layer = int(round(490 * (depth / 0.12) / k ** 3))
+    # Even counts: charging splits a zone's count between the two sides of
+    # the slot and gives the odd one to +x (101 / 27 gave the right side 2 %
+    # more pellets and 8 % more coke).
+    pel_layer = 2 * int(round(1820 * (depth / 0.12) / k ** 3 / 2))
+    coke_layer = 2 * int(round(490 * (depth / 0.12) / k ** 3 / 2))
     shrink = [0.0159, 0.0126, 0.0100, 0.0079]
     name = f"case-v-{key}-{label}"
     # Initial coke bed: spheres of the coke, of about the pyramid's volume,
@@ -709,8 +712,15 @@ Raceways from {CASE5_RACEWAY_START} s, after the fill has settled.
     # was 24 pyramids instead of 27.
     blocks.append(table("charging", {"stock_level": 6.2, "release_z": 6.24, "velocity": [0.0, 0.0, -0.5], "probe": [0.0, 0.4],
                                      "every": CASE5_CHARGE_EVERY, "first_tag": tag}))
-    blocks.append("[[charging.layers]]\ntemplate = \"pellet\"\nzones = [%s]\n" % fmt({"r_min": 0.12, "r_max": 0.45, "count": pel_layer}))
-    blocks.append("[[charging.layers]]\ntemplate = \"coke\"\nzones = [%s]\n" % fmt({"r_min": 0.0, "r_max": 0.45, "count": coke_layer}))
+    # Zones a whole number of lattice spacings wide: the charging lattice
+    # starts at r_min on the right and at -r_max on the left, so with
+    # 0.12-0.45 / 0-0.45 the left side's sites lay 0.02 m (pellets) and
+    # 0.08 m (coke, three pyramids a level) further out than the right's.
+    def zone(r0, r1, rb):
+        a = 2.1 * rb
+        return round(r0 + 2 * rb + math.floor((r1 - r0 - 2 * rb) / a) * a + 1e-4, 4)
+    blocks.append("[[charging.layers]]\ntemplate = \"pellet\"\nzones = [%s]\n" % fmt({"r_min": 0.12, "r_max": zone(0.12, 0.45, 0.5 * dp), "count": pel_layer}))
+    blocks.append("[[charging.layers]]\ntemplate = \"coke\"\nzones = [%s]\n" % fmt({"r_min": 0.0, "r_max": zone(0.0, 0.45, rb_pyr), "count": coke_layer}))
     blocks.append(table("observe", {"radial": "abs_x", "r_max": 0.75, "z_min": 1.15, "z_max": 6.8, "nr": 10, "nz": 38,
                                     "profile_heights": [3.5, 4.5, 5.5], "band": 0.1, "shaft": [4.0, 6.0], "ore": "pellet",
                                     "average_from": 10.0 if reduced else 80.0, "every": 0.05, "hearth": [0.0, 0.8]}))
