@@ -233,3 +233,104 @@ fn case_ii_sphere_layers_rise_at_the_wall_and_elongated_layers_are_flatter() {
         "elongated layers rise {rise_e:.3} m at the wall, spheres' {rise_s:.3} m"
     );
 }
+
+/// Half-width of a profile polyline of (half-width, z) points at height z.
+fn half_width(points: &[[f64; 2]], z: f64) -> f64 {
+    for w in points.windows(2) {
+        let ([r0, z0], [r1, z1]) = (w[0], w[1]);
+        if z >= z0 && z <= z1 && z1 > z0 {
+            return r0 + (r1 - r0) * (z - z0) / (z1 - z0);
+        }
+    }
+    points.last().map_or(0.0, |p| p[0])
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+/// Case V (4.6): "accretions curve the layers upward above them". The
+/// reduced EBF slot (c), a 0.25 m deep accretion on the left wall at
+/// z = 4.5-5.7 m, run for 20 s of its 30 (the bed stands at the stock line
+/// from 7.5 s). Sampled at 15, 17.5 and 20 s, every pellet layer whose
+/// median height lies at 4.8-5.5 m (level with the accretion) is measured at
+/// each wall (median height of its pellets within 0.15 m of the wall) and at
+/// the axis (|x| < 0.15 m). Held up by the accretion, the layers stand
+/// higher at the accretion wall than at the clean wall opposite, by more than
+/// the 0.08 m two identical walls differ by in the clean slot (a) (same
+/// band, 15-30 s). About 4-6 minutes of one core.
+#[test]
+fn case_v_layers_are_held_up_at_the_accretion() {
+    use hoogoven_tests::run_for;
+    let mut b = load_reduced("case-v-c-accretion-upper-large.toml");
+    let profile = b
+        .spec
+        .walls
+        .iter()
+        .find(|w| w.kind == "profile")
+        .expect("the slot profile");
+    let (right, left) = (profile.points.clone(), profile.points_left.clone());
+    assert!(
+        !left.is_empty(),
+        "scene (c) has an accretion on the left wall"
+    );
+    let pellet = b
+        .spec
+        .materials
+        .iter()
+        .position(|m| m.name == "pellet")
+        .expect("pellet material") as u16;
+    const BAND: f64 = 0.15;
+    let (mut at_accretion, mut at_clean) = (Vec::new(), Vec::new());
+    run_for(&mut b.sim, 15.0);
+    for k in 0..3 {
+        if k > 0 {
+            run_for(&mut b.sim, 2.5);
+        }
+        let p = &b.sim.world.particles;
+        let mut by_tag: std::collections::BTreeMap<u32, Vec<hoogoven_fullsim::Vec3>> =
+            Default::default();
+        for i in 0..p.owned() {
+            if p.material[i].0 == pellet {
+                by_tag.entry(p.tag[i]).or_default().push(p.pos[i]);
+            }
+        }
+        for ps in by_tag.values() {
+            let zc = median(ps.iter().map(|q| q.z).collect());
+            if !(4.8..5.5).contains(&zc) {
+                continue;
+            }
+            let near = |pred: &dyn Fn(&hoogoven_fullsim::Vec3) -> bool| {
+                let z: Vec<f64> = ps.iter().filter(|q| pred(q)).map(|q| q.z).collect();
+                (z.len() >= 4).then(|| median(z))
+            };
+            let l = near(&|q| q.x < 0.0 && -q.x > half_width(&left, q.z) - BAND);
+            let r = near(&|q| q.x > 0.0 && q.x > half_width(&right, q.z) - BAND);
+            let c = near(&|q| q.x.abs() < BAND);
+            if let (Some(l), Some(r), Some(c)) = (l, r, c) {
+                at_accretion.push(l - c);
+                at_clean.push(r - c);
+            }
+        }
+    }
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+    let (a, c) = (mean(&at_accretion), mean(&at_clean));
+    eprintln!(
+        "Case V (c): pellet layers at 4.8-5.5 m ({} layer samples): accretion wall {a:+.3} m, clean wall {c:+.3} m from the axis height",
+        at_accretion.len()
+    );
+    assert!(
+        at_accretion.len() >= 3,
+        "too few layers measured level with the accretion"
+    );
+    assert!(
+        a - c > 0.08,
+        "layers stand {a:+.3} m at the accretion wall, {c:+.3} m at the clean wall (relative to the axis)"
+    );
+}
