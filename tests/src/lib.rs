@@ -48,6 +48,26 @@ pub struct FurnaceOutcome {
     pub materials: Vec<String>,
 }
 
+impl FurnaceOutcome {
+    /// Asserts the run's books: the mass balance closes to 1e-9 and the
+    /// rate sinks drew their set volume (a hung bed draws less). Rate sinks
+    /// remove whole particles within their budget: a few particles (one
+    /// clump is 0.3 % of Case Ib's draw) short of the set volume.
+    pub fn assert_books(&self, name: &str) {
+        assert!(
+            self.mass_error < 1e-9,
+            "{name}: mass balance off by {:e} (relative)",
+            self.mass_error
+        );
+        assert!(
+            self.removed_volume > 0.98 * self.intended_volume,
+            "{name}: the outlets removed {:.5} m3 of the {:.5} m3 they draw (the bed hung)",
+            self.removed_volume,
+            self.intended_volume
+        );
+    }
+}
+
 /// Runs the reduced scene `scenes/reduced/NAME` on one thread to its end,
 /// or to `until` seconds; panics on an anomaly (tests only).
 pub fn run_reduced_furnace(name: &str, until: Option<f64>) -> FurnaceOutcome {

@@ -199,19 +199,8 @@ fn case_ii_sphere_layers_rise_at_the_wall_and_elongated_layers_are_flatter() {
         let b = s.spawn(|| run_reduced_furnace("case-ii-pie-elongated.toml", Some(30.0)));
         (a.join().unwrap(), b.join().unwrap())
     });
-    for (name, o) in [("spheres", &spheres), ("elongated", &elongated)] {
-        assert!(
-            o.mass_error < 1e-9,
-            "{name}: mass balance off by {:e} (relative)",
-            o.mass_error
-        );
-        assert!(
-            o.removed_volume > 0.98 * o.intended_volume,
-            "{name}: the outlet removed {:.4} m3 of the {:.4} m3 it draws (the bed hung)",
-            o.removed_volume,
-            o.intended_volume
-        );
-    }
+    spheres.assert_books("spheres");
+    elongated.assert_books("elongated");
     let (rise_s, n_s) = wall_rise(&spheres.observe, 0.8, 1.6);
     let (rise_e, n_e) = wall_rise(&elongated.observe, 0.8, 1.6);
     eprintln!(

@@ -106,21 +106,8 @@ fn clump_layers_curve_less_at_the_walls_than_sphere_layers() {
         let b = s.spawn(|| run("case-ib-clumps.toml"));
         (a.join().unwrap(), b.join().unwrap())
     });
-    for (name, o) in [("spheres", &spheres), ("clumps", &mixed)] {
-        assert!(
-            o.mass_error < 1e-9,
-            "{name}: mass balance off by {:e} (relative)",
-            o.mass_error
-        );
-        // The rate sinks remove whole particles within their budget: at most
-        // a few clumps (one is 0.3 % of the draw) short of the set volume.
-        assert!(
-            o.removed_volume > 0.98 * o.intended_volume,
-            "{name}: the outlets removed {:.5} m3 of the {:.5} m3 they draw (the bed hung)",
-            o.removed_volume,
-            o.intended_volume
-        );
-    }
+    spheres.assert_books("spheres");
+    mixed.assert_books("clumps");
     // The study compares the beds after the same volume has left.
     let dv = (mixed.removed_volume - spheres.removed_volume).abs() / spheres.removed_volume;
     assert!(dv < 0.02, "removed volumes differ by {:.1} %", 100.0 * dv);
