@@ -11,7 +11,7 @@ use hoogoven_fullsim::effects::periodic::PeriodicEffect;
 use hoogoven_fullsim::effects::{Anomaly, Effect, Stage, StepContext};
 use hoogoven_fullsim::particles::{MaterialId, NO_BODY, SphereInit};
 use hoogoven_fullsim::rng::Pcg32;
-use hoogoven_fullsim::scene::{BuiltScene, build_scene, parse_scene};
+use hoogoven_fullsim::scene::{BuiltScene, SceneFile, build_scene, parse_scene};
 use hoogoven_fullsim::sim::Simulation;
 use hoogoven_fullsim::walls::WallSet;
 use hoogoven_fullsim::world::World;
@@ -44,8 +44,9 @@ pub struct FurnaceOutcome {
     /// Volume the rate-controlled sinks are set to draw, the sum of rate x
     /// (end - start) [m^3] (outlets without a rate count 0).
     pub intended_volume: f64,
-    /// Material names, in the order of the per-material statistics.
-    pub materials: Vec<String>,
+    /// The scene as run (material order of the per-material statistics,
+    /// charging, templates).
+    pub spec: SceneFile,
 }
 
 impl FurnaceOutcome {
@@ -80,7 +81,6 @@ pub fn run_reduced_furnace(name: &str, until: Option<f64>) -> FurnaceOutcome {
         .iter()
         .map(|s| s.rate.unwrap_or(0.0) * (end - s.start).max(0.0))
         .sum();
-    let materials = b.spec.materials.iter().map(|m| m.name.clone()).collect();
     b.sim
         .run_steps(steps)
         .unwrap_or_else(|a| panic!("{name}: anomaly {a:?}"));
@@ -102,12 +102,14 @@ pub fn run_reduced_furnace(name: &str, until: Option<f64>) -> FurnaceOutcome {
     let removed =
         mb.removed_outlet + mb.removed_raceway + mb.removed_cohesive + mb.removed_out_of_domain;
     let bed = sim.world.total_mass();
+    let observe = report("observe");
+    let mass_error = (mb.initial + mb.charged - removed - bed).abs() / bed;
     FurnaceOutcome {
-        observe: report("observe"),
-        mass_error: (mb.initial + mb.charged - removed - bed).abs() / bed,
+        observe,
+        mass_error,
         removed_volume,
         intended_volume,
-        materials,
+        spec: b.spec,
     }
 }
 

@@ -16,7 +16,7 @@
 //!
 //! The two runs take one core each, about 80-90 s of CPU each (seed 5).
 
-use hoogoven_tests::{FurnaceOutcome, load_reduced, obs_num as num, run_reduced_furnace};
+use hoogoven_tests::{FurnaceOutcome, obs_num as num, run_reduced_furnace};
 
 struct Outcome {
     run: FurnaceOutcome,
@@ -32,37 +32,37 @@ impl std::ops::Deref for Outcome {
 }
 
 fn run(name: &str) -> Outcome {
-    let b = load_reduced(name);
-    let clumpy: Vec<bool> = {
-        let c = b.spec.charging.as_ref().expect("scene charges layers");
-        c.layers
-            .iter()
-            .map(|l| {
-                let t = b
-                    .spec
-                    .templates
-                    .iter()
-                    .find(|t| t.name == l.template)
-                    .unwrap();
-                t.shape != "sphere"
-            })
-            .collect()
-    };
-    let first_tag = b.spec.charging.as_ref().unwrap().first_tag as u64;
+    let run = run_reduced_furnace(name, None);
+    let c = run.spec.charging.as_ref().expect("scene charges layers");
+    let clumpy: Vec<bool> = c
+        .layers
+        .iter()
+        .map(|l| {
+            let t = run
+                .spec
+                .templates
+                .iter()
+                .find(|t| t.name == l.template)
+                .unwrap();
+            t.shape != "sphere"
+        })
+        .collect();
+    let first_tag = c.first_tag as u64;
     let clump_tags = (0..200u64)
         .filter(|k| clumpy[*k as usize % clumpy.len()])
         .map(|k| first_tag + k)
         .collect();
-    drop(b);
-    Outcome {
-        run: run_reduced_furnace(name, None),
-        clump_tags,
-    }
+    Outcome { run, clump_tags }
 }
 
 /// Mean spin [rad/s] of one material.
 fn spin(o: &Outcome, material: &str) -> f64 {
-    let i = o.materials.iter().position(|m| m == material).unwrap();
+    let i = o
+        .spec
+        .materials
+        .iter()
+        .position(|m| m.name == material)
+        .unwrap();
     o.observe["mean_spin_rad_per_s_by_material"][i]
         .as_f64()
         .unwrap_or_else(|| panic!("no spin of {material}"))

@@ -399,7 +399,7 @@ impl ObserveEffect {
         let ir = self.radial_bin(self.s.radial.of(p))?;
         let iz =
             (((p.z - self.s.z_min) / (self.s.z_max - self.s.z_min)) * self.s.nz as f64) as usize;
-        Some(iz.min(self.s.nz - 1) * self.s.nr + ir.min(self.s.nr - 1))
+        Some(iz.min(self.s.nz - 1) * self.s.nr + ir)
     }
 
     /// Mean descent speed (-vz) per cell [m/s], NaN where never occupied.
