@@ -183,7 +183,10 @@ fn wall_rise(observe: &Value, z0: f64, z1: f64) -> (f64, usize) {
 /// wall [...]; the more non-spherical, the flatter the layers". The reduced
 /// pie slice (particles 2x, layers of 188) with spheres and with the
 /// elongated 3-sphere clumps (the cheapest non-spherical shape), run for
-/// 30 s of their 40 in parallel (one core each):
+/// 20 s of their 40 in parallel (one core each). At 20 s four sphere
+/// layers and six elongated ones lie in the band below; 20 s instead of the
+/// earlier 30 s takes a third off the test's CPU time (seed 11: 0.204 vs
+/// -0.016 m at 20 s, 0.152 vs -0.016 m at 30 s):
 /// - both beds flow: the outlet draws the volume it is set to (the beds of
 ///   the earlier 2.5x scenes jammed in the bosh) and the mass balance closes;
 /// - in the belly and lower shaft (layers whose mean height is 0.8-1.6 m,
@@ -195,8 +198,8 @@ fn wall_rise(observe: &Value, z0: f64, z1: f64) -> (f64, usize) {
 #[test]
 fn case_ii_sphere_layers_rise_at_the_wall_and_elongated_layers_are_flatter() {
     let (spheres, elongated) = std::thread::scope(|s| {
-        let a = s.spawn(|| run_reduced_furnace("case-ii-pie-spheres.toml", Some(30.0)));
-        let b = s.spawn(|| run_reduced_furnace("case-ii-pie-elongated.toml", Some(30.0)));
+        let a = s.spawn(|| run_reduced_furnace("case-ii-pie-spheres.toml", Some(20.0)));
+        let b = s.spawn(|| run_reduced_furnace("case-ii-pie-elongated.toml", Some(20.0)));
         (a.join().unwrap(), b.join().unwrap())
     });
     spheres.assert_books("spheres");
@@ -246,14 +249,16 @@ fn median(mut v: Vec<f64>) -> f64 {
 
 /// Case V (4.6): "accretions curve the layers upward above them". The
 /// reduced EBF slot (c), a 0.25 m deep accretion on the left wall at
-/// z = 4.5-5.7 m, run for 20 s of its 30 (the bed stands at the stock line
-/// from 7.5 s). Sampled at 15, 17.5 and 20 s, every pellet layer whose
+/// z = 4.5-5.7 m, run for 15 s of its 30 (the bed stands at the stock line
+/// from 7.5 s). Sampled at 10, 12.5 and 15 s, every pellet layer whose
 /// median height lies at 4.8-5.5 m (level with the accretion) is measured at
 /// each wall (median height of its pellets within 0.15 m of the wall) and at
 /// the axis (|x| < 0.15 m). Held up by the accretion, the layers stand
 /// higher at the accretion wall than at the clean wall opposite, by more than
 /// the 0.08 m two identical walls differ by in the clean slot (a) (same
-/// band, 15-30 s). About 4-6 minutes of one core.
+/// band: up to 0.08 m at 15-30 s, 0.055 m at 10-15 s). About 3-4 minutes
+/// of one core. Seed 13 at 10-15 s: +0.070 vs -0.075 m (difference
+/// 0.145 m); at 15-20 s it was 0.160 m.
 #[test]
 fn case_v_layers_are_held_up_at_the_accretion() {
     use hoogoven_tests::run_for;
@@ -277,7 +282,7 @@ fn case_v_layers_are_held_up_at_the_accretion() {
         .expect("pellet material") as u16;
     const BAND: f64 = 0.15;
     let (mut at_accretion, mut at_clean) = (Vec::new(), Vec::new());
-    run_for(&mut b.sim, 15.0);
+    run_for(&mut b.sim, 10.0);
     for k in 0..3 {
         if k > 0 {
             run_for(&mut b.sim, 2.5);
