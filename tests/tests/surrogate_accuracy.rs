@@ -503,3 +503,85 @@ fn a_bad_plan_is_refused_naming_the_field() {
         );
     }
 }
+
+/// The gas model shipped as `models/ebf-gas.hgm`, fitted again here from
+/// its committed dataset (19 runs of `scenes/sweeps/ebf-mini-gas.toml`,
+/// `scenes/sweeps/ebf-gas.plan.toml`) with `hoogoven fit`'s defaults: the
+/// pressure drop never falls as the blast rises, checked on a grid four
+/// times finer along the blast than the QP's constraint points and at
+/// every pellet count and size between them; the centre share stays within
+/// [0, 1] and the upward gas speeds >= 0 there. The held-out accuracy of
+/// this model is at its seed scatter and above the limits
+/// (docs/sweeps.md); this checks the constraints on real data. These data
+/// rise steeply with the blast (250-1620 Pa over the box), so an
+/// unconstrained fit of them (`constrain: false`) passes this check too.
+/// The test guards the shipped model's promise; it does not show that the
+/// QP is needed.
+#[test]
+fn the_gas_model_pressure_drop_never_falls_as_the_blast_rises() {
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/ebf-gas.dataset.json");
+    let text = std::fs::read_to_string(&file).expect("the committed gas dataset");
+    let ds = Dataset::from_json_in(&text, "models/ebf-gas.dataset.json").expect("a valid dataset");
+    let model =
+        hoogoven_rom::fit::fit_dataset(&ds, &FitOptions::default()).expect("the fit succeeds");
+    let blast = ds
+        .parameters
+        .iter()
+        .position(|p| p.role == hoogoven_rom::dataset::Role::BlastRate)
+        .expect("a blast-rate parameter");
+    let (_, _, dp_at, _) = model.output_location("pressure_drop").unwrap();
+    let (_, _, share_at, _) = model.output_location("centre_share").unwrap();
+    let (_, _, gas_at, gas_len) = model.output_location("gas_z0.65").unwrap();
+    let dp_size = ds
+        .runs
+        .iter()
+        .filter_map(|r| {
+            r.values
+                .get("pressure_drop")?
+                .as_ref()?
+                .first()
+                .copied()
+                .flatten()
+        })
+        .fold(0.0f64, f64::max);
+    let (n_blast, n_other) = (81usize, 7usize);
+    let others: Vec<usize> = (0..ds.parameters.len()).filter(|&i| i != blast).collect();
+    let mut worst_fall = 0.0f64;
+    let mut worst_bound = 0.0f64;
+    for k in 0..n_other.pow(others.len() as u32) {
+        let mut params: Vec<f64> = ds.parameters.iter().map(|p| p.min).collect();
+        let mut rest = k;
+        for &i in &others {
+            let p = &ds.parameters[i];
+            params[i] = p.min + (p.max - p.min) * (rest % n_other) as f64 / (n_other - 1) as f64;
+            rest /= n_other;
+        }
+        let mut last = f64::NEG_INFINITY;
+        for j in 0..n_blast {
+            let p = &ds.parameters[blast];
+            params[blast] = p.min + (p.max - p.min) * j as f64 / (n_blast - 1) as f64;
+            let a = model.query(&params).unwrap();
+            let v = a.values();
+            worst_fall = worst_fall.max((last - v[dp_at]) / dp_size);
+            last = v[dp_at];
+            worst_bound = worst_bound
+                .max(-v[share_at])
+                .max(v[share_at] - 1.0)
+                .max(-v[dp_at] / dp_size);
+            for &g in &v[gas_at..gas_at + gas_len] {
+                worst_bound = worst_bound.max(-g);
+            }
+        }
+    }
+    println!(
+        "gas model: largest fall of the pressure drop along the blast {worst_fall:.2e} of its largest value; largest bound violation {worst_bound:.2e}"
+    );
+    assert!(
+        worst_fall <= 1e-6,
+        "the pressure drop falls by {worst_fall:e} of its size"
+    );
+    assert!(
+        worst_bound <= 1e-6,
+        "a bound is violated by {worst_bound:e}"
+    );
+}
