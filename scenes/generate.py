@@ -277,8 +277,11 @@ def case2(shape, physical_walls, reduced):
     # Reduced: particles twice the study's. At 2.5x the hearth channel
     # between the cut tip (r = 0.315 m) and the hearth wall (0.50 m) was 3.4
     # particles wide, and the beds jammed in the bosh above it (spheres and
-    # elongated alike, 40 s runs); at 2x it is 5.6 particles wide.
-    k = 2.0 if reduced else 1.0
+    # elongated alike, 40 s runs); at 2x it is 5.6 particles wide. Cubes and
+    # the physical side walls still jam at 2x (the cube bed after about
+    # 12 s, the physical-wall bed at about 8 s); they are reduced 1.6x, a
+    # channel 8.5 particles wide, where both flow through 30 s.
+    k = (1.6 if shape == "cube" or physical_walls else 2.0) if reduced else 1.0
     kind, dm, width = SHAPES[shape]
     dm *= k
     width = width * k if width else None
