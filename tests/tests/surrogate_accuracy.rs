@@ -505,7 +505,7 @@ fn a_bad_plan_is_refused_naming_the_field() {
 }
 
 /// The gas model shipped as `models/ebf-gas.hgm`, fitted again here from
-/// its committed dataset (19 runs of `scenes/sweeps/ebf-mini-gas.toml`,
+/// its committed dataset (51 runs of `scenes/sweeps/ebf-mini-gas.toml`,
 /// `scenes/sweeps/ebf-gas.plan.toml`) with `hoogoven fit`'s defaults: the
 /// pressure drop never falls as the blast rises, checked on a grid four
 /// times finer along the blast than the QP's constraint points and at
@@ -513,7 +513,7 @@ fn a_bad_plan_is_refused_naming_the_field() {
 /// [0, 1] and the upward gas speeds >= 0 there. The held-out accuracy of
 /// this model is at its seed scatter and above the limits
 /// (docs/sweeps.md); this checks the constraints on real data. These data
-/// rise steeply with the blast (250-1620 Pa over the box), so an
+/// rise steeply with the blast (225-1920 Pa over the box), so an
 /// unconstrained fit of them (`constrain: false`) passes this check too.
 /// The test guards the shipped model's promise; it does not show that the
 /// QP is needed.
