@@ -45,6 +45,7 @@ fn large_model() -> Model {
         constraint: OutputConstraint::None,
         lower: f64::NAN,
         upper: f64::NAN,
+        log: false,
     });
     let mut m = Model {
         params: heapless::Vec::new(),
@@ -60,6 +61,7 @@ fn large_model() -> Model {
             min: 0.0,
             max: 1.0,
             blast_rate: false,
+            log: false,
         });
     }
     let _ = m.groups.push(g);

@@ -89,6 +89,48 @@ pub struct Parameter {
     /// "" or "blast_rate".
     #[serde(default)]
     pub role: Role,
+    /// The fit's coordinate: "linear" (default) or "log" (`ln x`, for a
+    /// parameter outputs follow as a power law; needs min > 0).
+    #[serde(default, skip_serializing_if = "Scale::is_linear")]
+    pub scale: Scale,
+}
+
+/// How the fit maps a parameter onto its coordinate in [-1, 1].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Scale {
+    /// Linear in the value.
+    #[default]
+    Linear,
+    /// Linear in the logarithm of the value.
+    Log,
+}
+
+impl Scale {
+    /// True for [`Scale::Linear`] (the default, left out of the JSON).
+    pub fn is_linear(&self) -> bool {
+        *self == Scale::Linear
+    }
+}
+
+/// What the fit approximates of an output's values.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Transform {
+    /// The values themselves.
+    #[default]
+    None,
+    /// Their logarithm (strictly positive outputs that scale as a power law
+    /// of the parameters, such as a pressure drop): the surrogate is
+    /// positive everywhere and its error relative.
+    Log,
+}
+
+impl Transform {
+    /// True for [`Transform::None`] (the default, left out of the JSON).
+    pub fn is_none(&self) -> bool {
+        *self == Transform::None
+    }
 }
 
 /// Scalar (one value) or profile (one value per coordinate).
@@ -141,6 +183,9 @@ pub struct Output {
     /// "none", "nonnegative", "share" or "monotone_in_blast_rate".
     #[serde(default)]
     pub constraint: Constraint,
+    /// "none" (default) or "log": fit `ln y` (every value must be > 0).
+    #[serde(default, skip_serializing_if = "Transform::is_none")]
+    pub transform: Transform,
 }
 
 impl Output {
@@ -311,6 +356,12 @@ impl Dataset {
                     ),
                 ));
             }
+            if p.scale == Scale::Log && !(p.min > 0.0) {
+                return Err(err(
+                    format!("parameters[{i}].min"),
+                    format!("is {}; scale \"log\" needs min > 0", p.min),
+                ));
+            }
             if p.role == Role::BlastRate {
                 blast += 1;
             }
@@ -376,6 +427,38 @@ impl Dataset {
                     f("constraint"),
                     "\"share\" needs kind \"profile\" (shares across coords)".into(),
                 ));
+            }
+            if o.transform == Transform::Log {
+                if o.constraint == Constraint::Share {
+                    return Err(err(
+                        f("transform"),
+                        "\"log\" cannot hold shares summing to one; use \"none\"".into(),
+                    ));
+                }
+                if let Some(hi) = o.upper.filter(|&h| h <= 0.0) {
+                    return Err(err(
+                        f("upper"),
+                        format!(
+                            "is {hi}; transform \"log\" needs positive values below a positive bound"
+                        ),
+                    ));
+                }
+                for r in &self.runs {
+                    let bad = r
+                        .values
+                        .get(&o.name)
+                        .and_then(|v| v.as_ref())
+                        .and_then(|v| v.iter().flatten().find(|&&x| !(x > 0.0)));
+                    if let Some(x) = bad {
+                        return Err(err(
+                            f("transform"),
+                            format!(
+                                "is \"log\" but run {:?} has {} = {x}; every value must be > 0",
+                                r.id, o.name
+                            ),
+                        ));
+                    }
+                }
             }
             if o.constraint == Constraint::MonotoneInBlastRate && blast == 0 {
                 return Err(err(

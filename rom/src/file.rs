@@ -6,7 +6,10 @@
 //! (IEEE) of everything before it as `u32`. Strings are `u16` length + UTF-8;
 //! counts are `u8`; numbers are `f64`. The payload holds the provenance, the
 //! parameters with their box, then per group its outputs, centring, scaling,
-//! held-out RMSE, POD modes, basis terms and coefficients.
+//! held-out RMSE, POD modes, basis terms and coefficients. A parameter's role
+//! byte holds bit 0 = blast rate, bit 1 = logarithmic coordinate; an
+//! output's kind byte bit 0 = profile, bit 1 = fitted in `ln y` (files
+//! written before these bits existed never set bit 1, so they read the same).
 //!
 //! Owns: `Model::write_to`, `Model::encoded_len`, `Model::from_bytes` and
 //! the validation of everything read (capacities, finite numbers, a box with
@@ -311,7 +314,7 @@ impl Model {
             w.str(&q.units)?;
             w.f64(q.min);
             w.f64(q.max);
-            w.u8(q.blast_rate as usize)?;
+            w.u8(q.blast_rate as usize | (q.log as usize) << 1)?;
         }
         w.u8(self.groups.len())?;
         for g in &self.groups {
@@ -320,7 +323,7 @@ impl Model {
             for o in &g.outputs {
                 w.str(&o.name)?;
                 w.str(&o.units)?;
-                w.u8(o.profile as usize)?;
+                w.u8(o.profile as usize | (o.log as usize) << 1)?;
                 w.u8(o.offset)?;
                 w.u8(o.len)?;
                 w.u8(constraint_code(o.constraint))?;
@@ -449,15 +452,19 @@ impl Model {
                 return Err(r.err("param.max", FileProblem::BadNumber(max)));
             }
             let role = r.u8("param.role")?;
-            if role > 1 {
+            if role > 3 {
                 return Err(r.err("param.role", FileProblem::BadCode(role)));
+            }
+            if role & 2 != 0 && !(min > 0.0) {
+                return Err(r.err("param.min", FileProblem::BadNumber(min)));
             }
             let _ = params.push(ParamInfo {
                 name,
                 units,
                 min,
                 max,
-                blast_rate: role == 1,
+                blast_rate: role & 1 != 0,
+                log: role & 2 != 0,
             });
         }
         let n_groups = r.count("n_groups", MAX_GROUPS)?;
@@ -486,7 +493,7 @@ fn read_group(r: &mut Reader<'_>, n_params: usize) -> Result<Group, FileError> {
         let name: Name = r.str("output.name")?;
         let units: Name = r.str("output.units")?;
         let profile = r.u8("output.kind")?;
-        if profile > 1 {
+        if profile > 3 {
             return Err(r.err("output.kind", FileProblem::BadCode(profile)));
         }
         let offset = r.count("output.offset", MAX_VALUES)?;
@@ -514,12 +521,13 @@ fn read_group(r: &mut Reader<'_>, n_params: usize) -> Result<Group, FileError> {
         let _ = outputs.push(OutputInfo {
             name,
             units,
-            profile: profile == 1,
+            profile: profile & 1 != 0,
             offset,
             len,
             constraint,
             lower,
             upper,
+            log: profile & 2 != 0,
         });
     }
     let n = r.count("group.n_values", MAX_VALUES)?;

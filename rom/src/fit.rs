@@ -25,10 +25,10 @@ use std::{format, vec};
 use nalgebra::DMatrix;
 use rayon::prelude::*;
 
-use crate::dataset::{Constraint, Dataset, DatasetError, GroupData, Kind, Role};
+use crate::dataset::{Constraint, Dataset, DatasetError, GroupData, Kind, Role, Scale, Transform};
 use crate::model::{
     Group, MAX_GROUPS, MAX_OUTPUTS, MAX_PARAMS, MAX_RANK, MAX_TERMS, MAX_VALUES, Model,
-    ModelProvenance, Name, OutputConstraint, OutputInfo, ParamInfo,
+    ModelProvenance, Name, OutputConstraint, OutputInfo, ParamInfo, scaled_coordinate,
 };
 use crate::qp::{self, QpProblem, QpSettings};
 use crate::terms::{MAX_DEGREE, Terms};
@@ -291,6 +291,7 @@ pub fn fit_dataset_with_report(
             min: p.min,
             max: p.max,
             blast_rate: p.role == Role::BlastRate,
+            log: p.scale == Scale::Log,
         });
     }
     let results: Vec<Result<(Group, GroupReport, Vec<String>), FitError>> = names
@@ -616,7 +617,7 @@ impl Fitted {
 fn scaled(dataset: &Dataset, params: &[f64]) -> [f64; MAX_PARAMS] {
     let mut s = [0.0; MAX_PARAMS];
     for (i, p) in dataset.parameters.iter().enumerate() {
-        s[i] = 2.0 * (params[i] - p.min) / (p.max - p.min) - 1.0;
+        s[i] = scaled_coordinate(p.min, p.max, p.scale == Scale::Log, params[i]);
     }
     s
 }
@@ -699,6 +700,17 @@ fn fit_group(
                     layout.monotone[v] = true;
                 }
             }
+        }
+        if out.transform == Transform::Log {
+            // The fit holds ln y: a positive y needs no bound, a positive
+            // bound maps to its logarithm, monotonicity is kept.
+            for row in values.iter_mut() {
+                for x in &mut row[a..b] {
+                    *x = x.ln();
+                }
+            }
+            lo = lo.filter(|&l| l > 0.0).map(f64::ln);
+            hi = hi.map(f64::ln);
         }
         for v in a..b {
             layout.lower[v] = lo;
@@ -838,11 +850,28 @@ fn fit_group(
                 .collect())
         })
         .collect();
+    // Per value: the squared error in the fitted quantity (ln y for a log
+    // output: the model's error estimate) and in output units (the report).
+    let is_log: Vec<bool> = {
+        let mut l = vec![false; m];
+        for (oi, &o) in data.outputs.iter().enumerate() {
+            let (a, b) = spans[oi];
+            l[a..b].fill(dataset.outputs[o].transform == Transform::Log);
+        }
+        l
+    };
     let mut sse = vec![0.0; m];
+    let mut sse_out = vec![0.0; m];
     for r in fold_fits {
         for (i, y) in r? {
             for v in 0..m {
                 sse[v] += (y[v] - values[i][v]).powi(2);
+                let (pred, truth) = if is_log[v] {
+                    (y[v].exp(), values[i][v].exp())
+                } else {
+                    (y[v], values[i][v])
+                };
+                sse_out[v] += (pred - truth).powi(2);
             }
         }
     }
@@ -894,11 +923,18 @@ fn fit_group(
             },
             lower: out.lower.unwrap_or(f64::NAN),
             upper: out.upper.unwrap_or(f64::NAN),
+            log: out.transform == Transform::Log,
         });
-        let e2: f64 = sse[a..b].iter().sum::<f64>() / (n * (b - a)) as f64;
+        let e2: f64 = sse_out[a..b].iter().sum::<f64>() / (n * (b - a)) as f64;
         let y2: f64 = values
             .iter()
-            .map(|r| r[a..b].iter().map(|x| x * x).sum::<f64>())
+            .map(|r| {
+                r[a..b]
+                    .iter()
+                    .zip(&is_log[a..b])
+                    .map(|(&x, &l)| if l { (2.0 * x).exp() } else { x * x })
+                    .sum::<f64>()
+            })
             .sum::<f64>()
             / (n * (b - a)) as f64;
         heldout.push(OutputError {

@@ -51,6 +51,7 @@ pub fn model_summary_json(model: &Model) -> Value {
             json!({
                 "name": p.name.as_str(), "units": p.units.as_str(), "min": p.min, "max": p.max,
                 "role": if p.blast_rate { "blast_rate" } else { "" },
+                "scale": if p.log { "log" } else { "linear" },
             })
         })
         .collect();
@@ -63,13 +64,21 @@ pub fn model_summary_json(model: &Model) -> Value {
                 .iter()
                 .map(|o| {
                     let r = &g.rmse[o.offset..o.offset + o.len];
-                    json!({
+                    let mut v = json!({
                         "name": o.name.as_str(), "units": o.units.as_str(),
                         "kind": if o.profile { "profile" } else { "scalar" },
                         "len": o.len, "constraint": o.constraint.as_str(),
                         "lower": bound(o.lower), "upper": bound(o.upper),
-                        "heldout_rmse": r,
-                    })
+                        "transform": if o.log { "log" } else { "none" },
+                    });
+                    // Fitted in ln y: the held-out RMSE is of ln y, relative.
+                    let key = if o.log {
+                        "heldout_relative_rmse"
+                    } else {
+                        "heldout_rmse"
+                    };
+                    v[key] = json!(r);
+                    v
                 })
                 .collect();
             let basis = match g.terms.kind {

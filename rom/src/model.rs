@@ -48,6 +48,28 @@ pub struct ParamInfo {
     pub max: f64,
     /// True for the blast-rate parameter.
     pub blast_rate: bool,
+    /// True when the model's coordinate of this parameter is `ln x` (a box
+    /// scaled logarithmically: a power law in it is a straight line).
+    pub log: bool,
+}
+
+impl ParamInfo {
+    /// Scaled coordinate in [-1, 1] of `x`, moved into the box first.
+    pub fn coordinate(&self, x: f64) -> f64 {
+        scaled_coordinate(self.min, self.max, self.log, x.clamp(self.min, self.max))
+            .clamp(-1.0, 1.0)
+    }
+}
+
+/// The coordinate of `x` in a box `[min, max]` mapped onto [-1, 1]: linear
+/// in `x`, or in `ln x` when `log` (min > 0). Not clamped.
+pub fn scaled_coordinate(min: f64, max: f64, log: bool, x: f64) -> f64 {
+    if log {
+        let (a, b) = (libm::log(min), libm::log(max));
+        2.0 * (libm::log(x) - a) / (b - a) - 1.0
+    } else {
+        2.0 * (x - min) / (max - min) - 1.0
+    }
 }
 
 /// The constraint an output was fitted under (a copy of the dataset's).
@@ -94,6 +116,11 @@ pub struct OutputInfo {
     pub lower: f64,
     /// Physical upper bound, NaN for none [units].
     pub upper: f64,
+    /// True when the group holds `ln y` of this output (a strictly positive
+    /// one, such as a pressure drop): the answer is `exp` of the
+    /// reconstruction, and the group's `rmse` of these values is the
+    /// held-out RMSE of `ln y`, a relative error.
+    pub log: bool,
 }
 
 /// The surrogate of one output group:
@@ -110,8 +137,8 @@ pub struct Group {
     pub mean: [f64; MAX_VALUES],
     /// Scaling per value [output units].
     pub scale: [f64; MAX_VALUES],
-    /// Held-out RMSE per value, from cross-validation of the fit
-    /// [output units].
+    /// Held-out RMSE per value, from cross-validation of the fit [output
+    /// units; for an output with `log`, of `ln y`, dimensionless].
     pub rmse: [f64; MAX_VALUES],
     /// POD rank.
     pub rank: usize,
@@ -253,7 +280,8 @@ pub struct Answer {
     /// The values [output units], evaluated at the query moved to the
     /// nearest point of the box when it was outside.
     pub values: [f64; MAX_TOTAL_VALUES],
-    /// Held-out RMSE of each value [output units].
+    /// Held-out RMSE of each value [output units] (for an output fitted in
+    /// `ln y`: its relative RMSE times the value).
     pub errors: [f64; MAX_TOTAL_VALUES],
 }
 
@@ -335,7 +363,7 @@ impl Model {
                 (0.0, x)
             };
             out[i] = d;
-            s[i] = (2.0 * (xc - p.min) / w - 1.0).clamp(-1.0, 1.0);
+            s[i] = p.coordinate(xc);
         }
     }
 
@@ -369,6 +397,15 @@ impl Model {
             let n = g.n_values;
             g.eval_scaled(&s[..self.params.len()], &mut answer.values[base..base + n]);
             answer.errors[base..base + n].copy_from_slice(&g.rmse[..n]);
+            for o in g.outputs.iter().filter(|o| o.log) {
+                for v in base + o.offset..base + o.offset + o.len {
+                    // A relative error e of ln y is y * e in output units
+                    // (to first order).
+                    let y = libm::exp(answer.values[v]);
+                    answer.values[v] = y;
+                    answer.errors[v] *= y;
+                }
+            }
             base += n;
         }
         answer.n_values = base;

@@ -46,6 +46,7 @@ fn model() -> Model {
             constraint: OutputConstraint::None,
             lower: f64::NAN,
             upper: f64::NAN,
+            log: false,
         })
         .unwrap();
     let mut m = Model {
@@ -61,6 +62,7 @@ fn model() -> Model {
                 min: lo,
                 max: hi,
                 blast_rate: false,
+                log: false,
             })
             .unwrap();
     }

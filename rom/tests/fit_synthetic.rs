@@ -9,7 +9,9 @@
 use std::collections::BTreeMap;
 
 use hoogoven_rom::Model;
-use hoogoven_rom::dataset::{Constraint, Dataset, Kind, Output, Parameter, Provenance, Role, Run};
+use hoogoven_rom::dataset::{
+    Constraint, Dataset, Kind, Output, Parameter, Provenance, Role, Run, Scale, Transform,
+};
 use hoogoven_rom::fit::{BasisChoice, FitError, FitOptions, fit_dataset, fit_dataset_with_report};
 
 /// Deterministic standard normal numbers (Box-Muller on an LCG).
@@ -35,6 +37,7 @@ fn param(name: &str, min: f64, max: f64, role: Role) -> Parameter {
         max,
         units: String::new(),
         role,
+        scale: Scale::Linear,
     }
 }
 
@@ -48,6 +51,7 @@ fn output(name: &str, group: &str, n: usize, constraint: Constraint) -> Output {
         lower: None,
         upper: None,
         constraint,
+        transform: Transform::None,
     }
 }
 
@@ -494,4 +498,103 @@ fn invalid_datasets_name_the_field_and_value() {
     let e = ds.validate("x.json").unwrap_err();
     assert_eq!(e.field, "runs[2].params");
     assert!(e.to_string().starts_with("x.json: runs[2].params"), "{e}");
+}
+
+/// A power law y = 5 u^1.7 T^-0.6 (the shape of a pressure drop in blast
+/// rate and gas temperature) over a box spanning 3x and 4x: fitted in
+/// logarithms (both parameters `scale = log`, the output `transform =
+/// log`) a first-degree polynomial is exact, so the surrogate matches the
+/// law to 1e-8 relative at points off the training set, its error estimate
+/// is as small, and it survives the model file. Fitted linearly, the same
+/// basis misses by more than 1 %.
+#[test]
+fn a_power_law_is_exact_when_fitted_in_logarithms() {
+    let law = |x: &[f64]| 5.0 * x[0].powf(1.7) * x[1].powf(-0.6);
+    let make = |log: bool| {
+        let scale = if log { Scale::Log } else { Scale::Linear };
+        let mut u = param("u", 1.0, 3.0, Role::BlastRate);
+        let mut t = param("t", 300.0, 1200.0, Role::None);
+        u.scale = scale;
+        t.scale = scale;
+        let mut y = output("dp", "pressure", 0, Constraint::MonotoneInBlastRate);
+        y.lower = Some(0.0);
+        if log {
+            y.transform = Transform::Log;
+        }
+        dataset(vec![u, t], vec![y], 16, 3, |x, _| vec![vec![law(x)]])
+    };
+    let options = FitOptions {
+        ranks: vec![1],
+        bases: vec![BasisChoice::Legendre { degree: 1 }],
+        ..light()
+    };
+    let worst = |m: &Model| {
+        let mut w: f64 = 0.0;
+        for i in 0..=8 {
+            for j in 0..=8 {
+                let x = [1.0 + 2.0 * i as f64 / 8.0, 300.0 + 900.0 * j as f64 / 8.0];
+                let a = m.query(&x).unwrap();
+                w = w.max((a.values()[0] / law(&x) - 1.0).abs());
+                assert!(a.errors()[0] >= 0.0);
+            }
+        }
+        w
+    };
+    let logged = fit_dataset(&make(true), &options).unwrap();
+    let e = worst(&logged);
+    assert!(e < 1e-8, "log-log fit misses the power law by {e:e}");
+    let a = logged.query(&[2.0, 500.0]).unwrap();
+    assert!(a.errors()[0] < 1e-8 * a.values()[0], "{:?}", a.errors());
+    assert!(logged.params[0].log && logged.groups[0].outputs[0].log);
+
+    let mut buf = vec![0u8; logged.encoded_len().unwrap()];
+    let n = logged.write_to(&mut buf).unwrap();
+    let back = Model::from_bytes(&buf[..n]).unwrap();
+    assert!(back.params.iter().all(|p| p.log) && back.groups[0].outputs[0].log);
+    let b = back.query(&[2.0, 500.0]).unwrap();
+    assert_eq!(a.values()[0].to_bits(), b.values()[0].to_bits());
+
+    let linear = fit_dataset(&make(false), &options).unwrap();
+    let e = worst(&linear);
+    assert!(
+        e > 0.01,
+        "a linear fit of degree 1 should miss the power law: {e}"
+    );
+}
+
+/// Logarithms need positive numbers: a log-scaled parameter with min <= 0
+/// and a log-transformed output with a value <= 0 are refused, naming the
+/// field, the run and the value; shares cannot be log-transformed.
+#[test]
+fn logarithms_of_non_positive_numbers_are_refused() {
+    let mut u = param("u", 0.0, 3.0, Role::None);
+    u.scale = Scale::Log;
+    let y = output("dp", "pressure", 0, Constraint::None);
+    let ds = dataset(vec![u], vec![y.clone()], 8, 1, |x, _| vec![vec![x[0]]]);
+    let e = ds.validate("d.json").unwrap_err();
+    assert_eq!(e.field, "parameters[0].min");
+    assert!(e.message.contains("log"), "{e}");
+
+    let mut y = y;
+    y.transform = Transform::Log;
+    let u = param("u", -1.0, 1.0, Role::None);
+    let ds = dataset(vec![u], vec![y], 8, 1, |x, _| vec![vec![x[0]]]);
+    let e = ds.validate("d.json").unwrap_err();
+    assert_eq!(e.field, "outputs[0].transform");
+    assert!(
+        e.message.contains("run-") && e.message.contains("> 0"),
+        "{e}"
+    );
+
+    let mut s = output("shares", "g", 4, Constraint::Share);
+    s.transform = Transform::Log;
+    let ds = dataset(
+        vec![param("u", 0.0, 1.0, Role::None)],
+        vec![s],
+        8,
+        1,
+        |_, _| vec![vec![0.25; 4]],
+    );
+    let e = ds.validate("d.json").unwrap_err();
+    assert_eq!(e.field, "outputs[0].transform");
 }
