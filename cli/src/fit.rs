@@ -74,6 +74,24 @@ fn parse_list<T: std::str::FromStr>(items: &[String], what: &str) -> Result<Vec<
 }
 
 pub fn run(args: &FitArgs) -> Result<(), String> {
+    let json_path = args.out.with_extension("json");
+    let same = |a: &std::path::Path, b: &std::path::Path| {
+        a == b
+            || std::fs::canonicalize(a)
+                .ok()
+                .zip(std::fs::canonicalize(b).ok())
+                .is_some_and(|(x, y)| x == y)
+    };
+    if same(&json_path, &args.dataset) || same(&args.out, &args.dataset) {
+        return Err(format!(
+            "--out {}: the model or its summary ({}) would overwrite the dataset {}; \
+             choose another name (e.g. {})",
+            args.out.display(),
+            json_path.display(),
+            args.dataset.display(),
+            args.out.with_extension("model.hgm").display()
+        ));
+    }
     let dataset = Dataset::from_path(&args.dataset).map_err(|e| e.to_string())?;
     let mut bases = vec![];
     for d in parse_list::<usize>(&args.degrees, "degrees")? {
@@ -110,7 +128,6 @@ pub fn run(args: &FitArgs) -> Result<(), String> {
     let mut summary = model_summary_json(&model);
     summary["fit"] = report_json(&report, &options);
     summary["dataset_file"] = json!(args.dataset.display().to_string());
-    let json_path = args.out.with_extension("json");
     let text = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
     std::fs::write(&json_path, text + "\n")
         .map_err(|e| format!("{}: cannot write: {e}", json_path.display()))?;

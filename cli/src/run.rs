@@ -80,6 +80,7 @@ pub fn run(
     let opts = RunOptions {
         out: out.to_path_buf(),
         resume,
+        also_accept: None,
     };
     let mut on_progress = |p: &Progress| {
         bar.set_position(p.step);

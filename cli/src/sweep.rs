@@ -51,12 +51,22 @@ pub enum SweepCommand {
         /// Dataset file to write.
         #[arg(long)]
         out: PathBuf,
+        /// Leave out the [scatter] runs (e.g. for a plan with
+        /// `warm_start`, whose samples share one packing and whose scatter
+        /// runs are other packings).
+        #[arg(long)]
+        samples_only: bool,
     },
 }
 
 pub fn run(args: &SweepArgs) -> Result<(), String> {
-    if let Some(SweepCommand::Collect { dir, out }) = &args.command {
-        let (dataset, warnings) = engine::collect(dir)?;
+    if let Some(SweepCommand::Collect {
+        dir,
+        out,
+        samples_only,
+    }) = &args.command
+    {
+        let (dataset, warnings) = engine::collect(dir, *samples_only)?;
         for w in &warnings {
             eprintln!("warning: {w}");
         }
@@ -147,6 +157,15 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
             );
         }
         Event::Failed { id, error } => eprintln!("  {id}: FAILED: {error}"),
+        Event::Prelude { seed, wall_s, ran } => {
+            if ran {
+                eprintln!(
+                    "  prelude of seed {seed} (shared up to sweep.warm_start): done in {wall_s:.1} s"
+                );
+            } else {
+                eprintln!("  prelude of seed {seed}: kept from before");
+            }
+        }
     };
     let report = engine::execute(&plan, out, args.jobs, shard, &events)?;
     let w = walls.into_inner().unwrap();

@@ -20,6 +20,11 @@ pub struct RunOptions {
     pub out: PathBuf,
     /// Continue from `out/checkpoint.bin` instead of starting over.
     pub resume: bool,
+    /// With `resume`: the scene hash the checkpoint may also carry, when it
+    /// was written by another scene whose run up to the checkpoint is this
+    /// one's (a sweep's shared prelude, see `hoogoven sweep`'s `warm_start`).
+    /// `None`: only a checkpoint of this scene is accepted.
+    pub also_accept: Option<String>,
 }
 
 /// What a progress callback is told.
@@ -142,8 +147,14 @@ pub fn run_scene(
                 ckpt_path.display()
             )));
         }
-        load_checkpoint(&ckpt_path, &mut sim, &info.hash)
-            .map_err(|e| RunError::Resume(e.to_string()))?;
+        let loaded = match load_checkpoint(&ckpt_path, &mut sim, &info.hash) {
+            Err(crate::io::CheckpointError::SceneMismatch { .. }) if opts.also_accept.is_some() => {
+                let other = opts.also_accept.as_deref().unwrap_or_default();
+                load_checkpoint(&ckpt_path, &mut sim, other)
+            }
+            r => r,
+        };
+        loaded.map_err(|e| RunError::Resume(e.to_string()))?;
         let t = sim.clock.time;
         if sim.clock.step > steps {
             return Err(RunError::Resume(format!(

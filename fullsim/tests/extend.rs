@@ -70,6 +70,7 @@ fn run_to(out: &Path, steps: u64, resume: bool) -> Result<(), String> {
     let opts = RunOptions {
         out: out.to_path_buf(),
         resume,
+        also_accept: None,
     };
     run_scene(built, &info, &opts, &mut |_| {})
         .map(|_| ())

@@ -35,43 +35,60 @@ fn plan_path() -> PathBuf {
 /// Runs (or continues) the CI sweep once per test process and returns its
 /// dataset (the tests share it; a second caller waits for the first).
 fn sweep_dataset() -> (engine::Plan, Dataset) {
-    static SWEEP: std::sync::OnceLock<(engine::Plan, Dataset)> = std::sync::OnceLock::new();
-    SWEEP.get_or_init(run_sweep).clone()
+    static SWEEP: std::sync::OnceLock<(engine::Plan, Dataset, PathBuf)> =
+        std::sync::OnceLock::new();
+    let (plan, ds, _) = SWEEP.get_or_init(|| run_sweep(&plan_path(), "ci"));
+    (plan.clone(), ds.clone())
 }
 
-fn run_sweep() -> (engine::Plan, Dataset) {
-    let plan = engine::Plan::load(&plan_path()).expect("the CI plan loads");
+/// The blast sweep `scenes/sweeps/ebf-blast.plan.toml` (a warm start: one
+/// packing per seed), once per test process: plan, dataset, sweep folder.
+fn blast_sweep() -> &'static (engine::Plan, Dataset, PathBuf) {
+    static SWEEP: std::sync::OnceLock<(engine::Plan, Dataset, PathBuf)> =
+        std::sync::OnceLock::new();
+    SWEEP.get_or_init(|| {
+        let plan =
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/sweeps/ebf-blast.plan.toml");
+        run_sweep(&plan, "blast")
+    })
+}
+
+fn run_sweep(plan_file: &Path, tag: &str) -> (engine::Plan, Dataset, PathBuf) {
+    let plan = engine::Plan::load(plan_file).expect("the plan loads");
     let runs = plan.runs().unwrap();
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join(format!("sweep-ci-{}", engine::runs_hash(&plan, &runs)));
+        .join(format!("sweep-{tag}-{}", engine::runs_hash(&plan, &runs)));
     let t0 = std::time::Instant::now();
     let events = |e: engine::Event| match e {
         engine::Event::Finished { id, wall_s, .. } => eprintln!("  {id}: {wall_s:.1} s"),
         engine::Event::Failed { id, error } => eprintln!("  {id}: FAILED: {error}"),
         engine::Event::Start { total, done, .. } => {
             eprintln!(
-                "CI sweep: {total} runs, {done} done before, in {}",
+                "{tag} sweep: {total} runs, {done} done before, in {}",
                 dir.display()
             )
+        }
+        engine::Event::Prelude { seed, wall_s, .. } => {
+            eprintln!("  prelude of seed {seed}: {wall_s:.1} s")
         }
         _ => {}
     };
     let report = engine::execute(&plan, &dir, 2, engine::Shard::ALL, &events).unwrap();
     assert!(report.failed.is_empty(), "failed runs: {:?}", report.failed);
     eprintln!(
-        "CI sweep: {} runs ran, {} kept from before, {:.1} s wall",
+        "{tag} sweep: {} runs ran, {} kept from before, {:.1} s wall",
         report.ran.len(),
         report.skipped,
         t0.elapsed().as_secs_f64()
     );
-    let (json, warnings) = engine::collect(&dir).unwrap();
+    let (json, warnings) = engine::collect(&dir, false).unwrap();
     for w in &warnings {
         eprintln!("warning: {w}");
     }
     let text = serde_json::to_string(&json).unwrap();
-    let ds =
-        Dataset::from_json_in(&text, "CI sweep dataset").expect("collect writes a valid dataset");
-    (plan, ds)
+    let ds = Dataset::from_json_in(&text, &format!("{tag} sweep dataset"))
+        .expect("collect writes a valid dataset");
+    (plan, ds, dir)
 }
 
 /// Relative error measure of one output: |a - b| / |b| for a scalar, and
@@ -206,6 +223,174 @@ fn surrogate_matches_the_full_solver_on_held_out_runs() {
         }
     }
     assert!(failures.is_empty(), "outputs off the limit: {failures:#?}");
+}
+
+/// The accuracy check on the blast sweep: 24 Sobol points of
+/// blast rate, gas temperature and top pressure through one charged
+/// packing (seed 1, a warm start), fitted on 18 with `hoogoven fit`'s
+/// defaults and checked on the 6 held out (every fourth point from the
+/// second): the pressure drop and the centre share within 5 % relative
+/// error, the upward gas profile within 10 % normalised RMSE. Beside each,
+/// the spread over three other packings of the same charge at the box
+/// centre (seeds 1-3): what the answer owes to the random packing, which no
+/// model of these parameters can know. It is reported, not asserted.
+#[test]
+fn the_blast_surrogate_matches_the_full_solver_on_held_out_runs() {
+    let (plan, ds, _) = blast_sweep();
+    let runs = plan.runs().unwrap();
+    assert_eq!(
+        ds.runs.len(),
+        runs.len(),
+        "every run of the plan is in the dataset"
+    );
+    let held: Vec<usize> = (0..runs.len())
+        .filter(|&i| runs[i].role == "sample" && runs[i].point % 4 == 1)
+        .collect();
+    let scatter: Vec<usize> = (0..runs.len())
+        .filter(|&i| runs[i].role == "scatter")
+        .collect();
+    assert_eq!(held.len(), plan.spec.sweep.samples / 4);
+    assert!(scatter.len() >= 2);
+    let mut train = ds.clone();
+    train.runs = (0..runs.len())
+        .filter(|&i| runs[i].role == "sample" && !held.contains(&i))
+        .map(|i| ds.runs[i].clone())
+        .collect();
+    let t0 = std::time::Instant::now();
+    let (model, report) =
+        fit_dataset_with_report(&train, &FitOptions::default()).expect("the fit succeeds");
+    eprintln!(
+        "fit of {} runs: {:.2} s",
+        train.runs.len(),
+        t0.elapsed().as_secs_f64()
+    );
+    for g in &report.groups {
+        eprintln!(
+            "group {}: chosen {} rank {} ridge {:.0e}",
+            g.name, g.chosen.basis, g.chosen.rank, g.chosen.ridge
+        );
+    }
+    println!(
+        "{:<16} {:>8} {:>7} {:>10} {:>16}  verdict",
+        "output", "kind", "limit", "held-out", "packing spread"
+    );
+    let mut failures = Vec::new();
+    for o in &ds.outputs {
+        let limit = if o.len() == 1 { 0.05 } else { 0.10 };
+        let packings: Vec<Vec<f64>> = scatter
+            .iter()
+            .filter_map(|&i| values_of(ds, i, &o.name))
+            .collect();
+        let mean: Vec<f64> = (0..packings[0].len())
+            .map(|k| packings.iter().map(|s| s[k]).sum::<f64>() / packings.len() as f64)
+            .collect();
+        let spread = packings
+            .iter()
+            .map(|s| rel_error(s, &mean))
+            .fold(0.0, f64::max);
+        let mut worst: f64 = 0.0;
+        for &i in &held {
+            let truth = values_of(ds, i, &o.name).expect("every held-out run has the output");
+            let pred = predict(&model, &ds.runs[i].params, &o.name);
+            worst = worst.max(rel_error(&pred, &truth));
+        }
+        let ok = worst <= limit;
+        println!(
+            "{:<16} {:>8} {:>6.0}% {:>9.2}% {:>15.2}%  {}",
+            o.name,
+            if o.len() == 1 { "scalar" } else { "profile" },
+            limit * 100.0,
+            worst * 100.0,
+            spread * 100.0,
+            if ok { "ok" } else { "OVER" }
+        );
+        if !ok {
+            failures.push(format!(
+                "{}: held-out error {:.2} % > {:.0} %",
+                o.name,
+                worst * 100.0,
+                limit * 100.0
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "outputs off the limit: {failures:#?}");
+}
+
+/// A warm-started run (continued from its seed's prelude) ends in the same
+/// state, to the bit, as the same scene run from t = 0: the checkpoints it
+/// leaves are byte for byte the same, and so are the observables.
+#[test]
+fn a_warm_started_run_ends_where_the_run_from_the_start_does() {
+    let (plan, _, dir) = blast_sweep();
+    let runs = plan.runs().unwrap();
+    let run = &runs[0];
+    let text = plan.scene_text(run).unwrap();
+    let name = "run-0000 from t = 0";
+    let base = plan.base_path.parent().unwrap().to_path_buf();
+    let spec = hoogoven_fullsim::scene::parse_scene(&text, name).unwrap();
+    let built = hoogoven_fullsim::scene::build_scene(spec, name, &base, Some(1)).unwrap();
+    let cold = Path::new(env!("CARGO_TARGET_TMPDIR")).join("blast-run-0000-cold");
+    let _ = std::fs::remove_dir_all(&cold);
+    let info = hoogoven_fullsim::io::SceneInfo {
+        name: run.id.clone(),
+        file: name.into(),
+        hash: hoogoven_fullsim::scene::scene_hash(&text),
+        seed: run.seed,
+    };
+    let opts = hoogoven_fullsim::run::RunOptions {
+        out: cold.clone(),
+        resume: false,
+        also_accept: None,
+    };
+    hoogoven_fullsim::run::run_scene(built, &info, &opts, &mut |_| {}).unwrap();
+    let warm = engine::run_dir(dir, &run.id);
+    let done: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(warm.join("done.json")).unwrap()).unwrap();
+    assert!(
+        done["warm_start_from"].is_string(),
+        "the sweep's run was warm-started: {done}"
+    );
+    let a = std::fs::read(cold.join("checkpoint.bin")).unwrap();
+    let b = std::fs::read(warm.join("checkpoint.bin")).unwrap();
+    assert!(
+        a == b,
+        "final checkpoints differ ({} vs {} bytes)",
+        a.len(),
+        b.len()
+    );
+    let obs = |d: &Path| -> serde_json::Value {
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap())
+                .unwrap();
+        s["observables"].clone()
+    };
+    let (a, b) = (obs(&cold), obs(&warm));
+    assert!(a.is_object() && !a.as_object().unwrap().is_empty());
+    if let Some(path) = first_difference(&a, &b, "") {
+        panic!("the observables differ first at {path}");
+    }
+}
+
+/// Where two JSON trees first differ (a path), ignoring wall times.
+fn first_difference(a: &serde_json::Value, b: &serde_json::Value, at: &str) -> Option<String> {
+    use serde_json::Value;
+    match (a, b) {
+        (Value::Object(x), Value::Object(y)) => {
+            let keys: std::collections::BTreeSet<&String> = x.keys().chain(y.keys()).collect();
+            keys.into_iter()
+                .filter(|k| k.as_str() != "wall_time_s")
+                .find_map(|k| match (x.get(k), y.get(k)) {
+                    (Some(p), Some(q)) => first_difference(p, q, &format!("{at}/{k}")),
+                    _ => Some(format!("{at}/{k} (in one only)")),
+                })
+        }
+        (Value::Array(x), Value::Array(y)) if x.len() == y.len() => x
+            .iter()
+            .zip(y)
+            .enumerate()
+            .find_map(|(i, (p, q))| first_difference(p, q, &format!("{at}/{i}"))),
+        _ => (a != b).then(|| format!("{at}: {a} vs {b}")),
+    }
 }
 
 #[test]
@@ -374,6 +559,7 @@ fn an_interrupted_sweep_continues_to_the_same_bits() {
         let opts = hoogoven_fullsim::run::RunOptions {
             out: d1.clone(),
             resume: false,
+            also_accept: None,
         };
         let killed = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
             let mut kill = |p: &hoogoven_fullsim::run::Progress| {
@@ -436,7 +622,7 @@ fn an_interrupted_sweep_continues_to_the_same_bits() {
     assert_eq!(series("run-0001"), s1, "a resumed run gives the same bits");
 
     // Collect: both runs, the missing observable null with a warning.
-    let (ds, warnings) = engine::collect(&dir).unwrap();
+    let (ds, warnings) = engine::collect(&dir, false).unwrap();
     let runs = ds["runs"].as_array().unwrap();
     assert_eq!(runs.len(), 2);
     assert!(runs.iter().all(|r| r["values"]["missing"].is_null()));
@@ -500,6 +686,45 @@ fn a_bad_plan_is_refused_naming_the_field() {
         assert!(
             e.contains("sweep-resume.plan.toml") || e.contains("ebf-mini.toml"),
             "{e}"
+        );
+    }
+    // A warm start shares everything before the gas: it must end by then,
+    // and only gas fields may be swept.
+    let blast = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/sweeps/ebf-blast.plan.toml");
+    let good = std::fs::read_to_string(&blast).unwrap();
+    assert!(engine::Plan::from_text(&blast, good.clone()).is_ok());
+    let cases = [
+        (
+            "warm_start = 3.45",
+            "warm_start = 3.6",
+            "sweep.warm_start",
+            "gas.start",
+        ),
+        (
+            "warm_start = 3.45",
+            "warm_start = -1.0",
+            "sweep.warm_start",
+            "> 0",
+        ),
+        (
+            "path = \"gas.temperature\"",
+            "path = \"templates[name=pellet].diameter\"",
+            "parameters[1].path",
+            "gas.*",
+        ),
+        (
+            "transform = \"log\"",
+            "transform = \"sqrt\"",
+            "outputs[0].transform",
+            "\"log\"",
+        ),
+    ];
+    for (from, to, field, valid) in cases {
+        assert!(good.contains(from), "{from}");
+        let e = engine::Plan::from_text(&blast, good.replacen(from, to, 1)).unwrap_err();
+        assert!(
+            e.contains(field) && e.contains(valid) && e.contains("ebf-blast.plan.toml"),
+            "{to}: the error names the file, {field} and {valid}: {e}"
         );
     }
 }

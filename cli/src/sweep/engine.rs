@@ -74,6 +74,15 @@ pub struct SweepSpec {
     /// Scene seed of the first repeat.
     #[serde(default = "one")]
     pub scene_seed: u64,
+    /// Time [s] up to which all runs of one scene seed are the same run
+    /// (the burden is charged and settles; the swept fields act only
+    /// later). That part is run once per seed, as a prelude in
+    /// `DIR/preludes/seed-N/`, and each run continues from the prelude's
+    /// checkpoint, to the same bits as if it had run from the start. Only
+    /// `gas.*` fields (not `gas.start`) may then be swept, and the gas must
+    /// start at or after this time. The prelude ends at the last step at or
+    /// before it where checkpoints resume exactly.
+    pub warm_start: Option<f64>,
 }
 
 fn one() -> u64 {
@@ -92,7 +101,9 @@ pub struct ParameterSpec {
     pub path: PathOrPaths,
     pub min: f64,
     pub max: f64,
-    /// "linear" (default) or "log".
+    /// "linear" (default) or "log": samples spread evenly in the value or
+    /// in its logarithm, and the fit's coordinate is the same (written to
+    /// the dataset).
     #[serde(default = "linear")]
     pub scale: String,
     /// "" or "blast_rate".
@@ -144,6 +155,10 @@ pub struct OutputSpec {
     /// "none", "nonnegative", "share" or "monotone_in_blast_rate".
     #[serde(default = "none")]
     pub constraint: String,
+    /// "none" or "log": the fit approximates `ln y` (every value > 0; for
+    /// outputs that follow a power law of the parameters).
+    #[serde(default = "none")]
+    pub transform: String,
 }
 
 fn none() -> String {
@@ -302,6 +317,18 @@ impl Plan {
             if paths.is_empty() {
                 return Err(perr(file, &f("path"), "[]", "at least one override path"));
             }
+            if let Some(path) = paths
+                .iter()
+                .find(|p| s.warm_start.is_some() && (!p.starts_with("gas.") || *p == "gas.start"))
+            {
+                return Err(perr(
+                    file,
+                    &f("path"),
+                    path,
+                    "a gas.* field other than gas.start: with sweep.warm_start every run \
+                     of a seed shares all that happens before the gas starts",
+                ));
+            }
             let mut is_int = None;
             for path in &paths {
                 let v = get_value(&base_text, &base_name, path)
@@ -401,6 +428,19 @@ impl Plan {
                     "\"none\", \"nonnegative\", \"share\" or \"monotone_in_blast_rate\"",
                 ));
             }
+            match o.transform.as_str() {
+                "none" => {}
+                "log" if c != "share" => {}
+                "log" => {
+                    return Err(perr(
+                        file,
+                        &f("transform"),
+                        "log",
+                        "\"none\" for shares (logarithms cannot sum to one)",
+                    ));
+                }
+                t => return Err(perr(file, &f("transform"), t, "\"none\" or \"log\"")),
+            }
             if c == "monotone_in_blast_rate"
                 && !spec.parameters.iter().any(|p| p.role == "blast_rate")
             {
@@ -472,8 +512,119 @@ impl Plan {
             .parent()
             .map(Path::to_path_buf)
             .unwrap_or_default();
-        build_scene(spec, &name, &base, Some(1)).map_err(|e| e.to_string())?;
+        let built = build_scene(spec, &name, &base, Some(1)).map_err(|e| e.to_string())?;
+        if let Some(t) = plan.spec.sweep.warm_start {
+            plan.check_warm_start(t, &text, built.sim.settings.dt)?;
+        }
         Ok(plan)
+    }
+
+    /// Checks that a warm start at `t` is sound for this plan (that only gas
+    /// fields are swept is checked with the parameters): the gas starts at
+    /// or after `t`, the runs end after it, and the prelude builds with the
+    /// runs' time step and a step count where checkpoints resume exactly.
+    fn check_warm_start(&self, t: f64, run_text: &str, run_dt: f64) -> Result<(), String> {
+        let file = &self.file;
+        let field = "sweep.warm_start";
+        if !(t.is_finite() && t > 0.0) {
+            return Err(perr(file, field, t, "a time > 0 [s]"));
+        }
+        let name = self.base_path.display().to_string();
+        let number = |path: &str| -> Option<f64> {
+            match get_value(run_text, &name, path).ok()? {
+                toml::Value::Float(x) => Some(x),
+                toml::Value::Integer(i) => Some(i as f64),
+                _ => None,
+            }
+        };
+        let Some(start) = number("gas.start") else {
+            return Err(perr(
+                file,
+                field,
+                t,
+                "a base scene with gas.start set (the swept gas fields act from then)",
+            ));
+        };
+        if t > start {
+            return Err(perr(
+                file,
+                field,
+                t,
+                &format!("<= gas.start = {start} s (the prelude must end before the gas acts)"),
+            ));
+        }
+        if let Some(end) = number("run.end_time")
+            && t >= end
+        {
+            return Err(perr(file, field, t, &format!("< run.end_time = {end} s")));
+        }
+        let text = self.prelude_text(self.spec.sweep.scene_seed)?;
+        let built = self.build_prelude(&text)?;
+        if built.sim.settings.dt != run_dt {
+            return Err(perr(
+                file,
+                field,
+                t,
+                &format!(
+                    "a prelude with the runs' time step (prelude {} s, runs {run_dt} s)",
+                    built.sim.settings.dt
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The scene text of the prelude of scene seed `seed`: the base scene
+    /// with the fixed overrides, the seed, and the end at `warm_start`.
+    pub fn prelude_text(&self, seed: u64) -> Result<String, String> {
+        let t = self.spec.sweep.warm_start.unwrap_or(0.0);
+        let mut ov: Vec<(String, toml::Value)> = self
+            .spec
+            .fixed
+            .iter()
+            .map(|(k, v)| (k.clone(), v.clone()))
+            .collect();
+        ov.push(("scene.seed".into(), toml::Value::Integer(seed as i64)));
+        ov.push(("run.end_time".into(), toml::Value::Float(t)));
+        let name = self.base_path.display().to_string();
+        apply_overrides(&self.base_text, &name, &ov)
+            .map_err(|e| format!("{} (plan {}, prelude): {e}", name, self.file.display()))
+    }
+
+    /// Builds a prelude scene, its end moved back to the last step that
+    /// `rebuild_every` divides (where a checkpoint resumes exactly).
+    fn build_prelude(&self, text: &str) -> Result<hoogoven_fullsim::scene::BuiltScene, String> {
+        let name = format!("{} (prelude)", self.base_path.display());
+        let spec = parse_scene(text, &name).map_err(|e| e.to_string())?;
+        let base = self
+            .base_path
+            .parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_default();
+        let mut built = build_scene(spec, &name, &base, Some(1)).map_err(|e| e.to_string())?;
+        let every = built.sim.settings.rebuild_every;
+        if every == 0 {
+            return Err(perr(
+                &self.file,
+                "sweep.warm_start",
+                self.spec.sweep.warm_start.unwrap_or(0.0),
+                "a base scene with output.checkpoint_every > 0 (the prelude ends where a \
+                 checkpoint resumes to the same bits)",
+            ));
+        }
+        built.steps = built.steps / every * every;
+        if built.steps == 0 {
+            return Err(perr(
+                &self.file,
+                "sweep.warm_start",
+                self.spec.sweep.warm_start.unwrap_or(0.0),
+                &format!(
+                    "at least output.checkpoint_every = {every} steps ({} s)",
+                    every as f64 * built.sim.settings.dt
+                ),
+            ));
+        }
+        Ok(built)
     }
 
     /// Hash (hex) of the plan text.
@@ -742,6 +893,13 @@ pub enum Event {
         id: String,
         error: String,
     },
+    /// A warm start's prelude of scene seed `seed` is ready (`ran`: it was
+    /// run now, in `wall_s`; otherwise kept from before).
+    Prelude {
+        seed: u64,
+        wall_s: f64,
+        ran: bool,
+    },
 }
 
 /// What a sweep did.
@@ -846,8 +1004,101 @@ pub fn is_done(out: &Path, id: &str) -> bool {
     run_dir(out, id).join("done.json").is_file()
 }
 
+/// Folder of the warm-start prelude of scene seed `seed`.
+pub fn prelude_dir(out: &Path, seed: u64) -> PathBuf {
+    out.join("preludes").join(format!("seed-{seed}"))
+}
+
+/// Runs the prelude of scene seed `seed` unless it is already done with
+/// the same scene; returns its scene hash, the wall time and whether it ran.
+pub fn run_prelude(plan: &Plan, out: &Path, seed: u64) -> Result<(String, f64, bool), String> {
+    let dir = prelude_dir(out, seed);
+    let text = plan.prelude_text(seed)?;
+    let hash = scene_hash(&text);
+    let scene_path = dir.join("scene.toml");
+    let done = read_json(&dir.join("done.json")).ok();
+    if done.as_ref().and_then(|d| d.get("scene_hash")) == Some(&json!(hash))
+        && std::fs::read_to_string(&scene_path).is_ok_and(|t| t == text)
+    {
+        return Ok((hash, 0.0, false));
+    }
+    std::fs::create_dir_all(&dir).map_err(|e| ioe(&dir, "create the prelude folder", e))?;
+    let _ = std::fs::remove_file(dir.join("done.json"));
+    write_atomic(&scene_path, text.as_bytes()).map_err(|e| e.to_string())?;
+    let t0 = Instant::now();
+    let built = plan.build_prelude(&text)?;
+    let end_step = built.steps;
+    let info = SceneInfo {
+        name: format!("prelude-seed-{seed}"),
+        file: scene_path.display().to_string(),
+        hash: hash.clone(),
+        seed,
+    };
+    let opts = RunOptions {
+        out: dir.clone(),
+        resume: false,
+        also_accept: None,
+    };
+    run_scene(built, &info, &opts, &mut |_| {}).map_err(|e| format!("prelude seed {seed}: {e}"))?;
+    let wall = t0.elapsed().as_secs_f64();
+    write_json(
+        &dir.join("done.json"),
+        &json!({ "seed": seed, "scene_hash": hash, "end_step": end_step, "wall_time_s": wall }),
+    )?;
+    Ok((hash, wall, true))
+}
+
+/// Copies a prelude's output (checkpoint, series, frames) into a run
+/// folder, the checkpoint last, so the run continues from it.
+fn copy_prelude(from: &Path, to: &Path) -> Result<(), String> {
+    fn walk(
+        from: &Path,
+        to: &Path,
+        top: bool,
+        last: &mut Option<(PathBuf, PathBuf)>,
+    ) -> Result<(), String> {
+        let entries =
+            std::fs::read_dir(from).map_err(|e| ioe(from, "read the prelude folder", e))?;
+        let mut names: Vec<_> = entries.filter_map(|e| e.ok()).map(|e| e.path()).collect();
+        names.sort();
+        for src in names {
+            let Some(file) = src.file_name() else {
+                continue;
+            };
+            let dst = to.join(file);
+            if src.is_dir() {
+                std::fs::create_dir_all(&dst).map_err(|e| ioe(&dst, "create", e))?;
+                walk(&src, &dst, false, last)?;
+                continue;
+            }
+            let skip = top
+                && ["done.json", "scene.toml", "summary.json"]
+                    .iter()
+                    .any(|n| file == *n);
+            if skip {
+                continue;
+            }
+            if top && file == "checkpoint.bin" {
+                *last = Some((src, dst));
+                continue;
+            }
+            let bytes = std::fs::read(&src).map_err(|e| ioe(&src, "read", e))?;
+            write_atomic(&dst, &bytes).map_err(|e| e.to_string())?;
+        }
+        Ok(())
+    }
+    let mut ckpt = None;
+    walk(from, to, true, &mut ckpt)?;
+    let (src, dst) =
+        ckpt.ok_or_else(|| format!("{}: the prelude has no checkpoint.bin", from.display()))?;
+    let bytes = std::fs::read(&src).map_err(|e| ioe(&src, "read", e))?;
+    write_atomic(&dst, &bytes).map_err(|e| e.to_string())
+}
+
 /// Runs one run to its end in its folder (single-threaded), resuming from
 /// its checkpoint when an earlier attempt left one with the same scene.
+/// With a warm start the run continues from its seed's prelude (run first
+/// if needed).
 pub fn run_one(
     plan: &Plan,
     out: &Path,
@@ -859,10 +1110,21 @@ pub fn run_one(
     let text = plan.scene_text(run)?;
     let scene_path = dir.join("scene.toml");
     let same_scene = std::fs::read_to_string(&scene_path).is_ok_and(|t| t == text);
-    let resume = same_scene && dir.join("checkpoint.bin").is_file();
+    let mut resume = same_scene && dir.join("checkpoint.bin").is_file();
     if !same_scene {
         write_atomic(&scene_path, text.as_bytes()).map_err(|e| e.to_string())?;
     }
+    let warm = match plan.spec.sweep.warm_start {
+        Some(_) => {
+            let (hash, _, _) = run_prelude(plan, out, run.seed)?;
+            if !resume {
+                copy_prelude(&prelude_dir(out, run.seed), &dir)?;
+                resume = true;
+            }
+            Some(hash)
+        }
+        None => None,
+    };
     let params: BTreeMap<String, f64> = plan
         .spec
         .parameters
@@ -897,11 +1159,17 @@ pub fn run_one(
     let mut opts = RunOptions {
         out: dir.clone(),
         resume,
+        also_accept: warm.clone(),
     };
     let result = match run_scene(build()?, &info, &opts, &mut quiet) {
         Err(hoogoven_fullsim::run::RunError::Resume(_)) if resume => {
-            // The checkpoint does not fit (another version, torn folder): start over.
-            opts.resume = false;
+            // The checkpoint does not fit (another version, torn folder):
+            // start over, from the prelude with a warm start.
+            if warm.is_some() {
+                copy_prelude(&prelude_dir(out, run.seed), &dir)?;
+            } else {
+                opts.resume = false;
+            }
             run_scene(build()?, &info, &opts, &mut quiet)
         }
         r => r,
@@ -911,7 +1179,8 @@ pub fn run_one(
     write_json(
         &dir.join("done.json"),
         &json!({ "id": run.id, "scene_hash": info.hash, "wall_time_s": wall,
-                 "resumed": resume, "steps": report.summary.steps }),
+                 "resumed": resume, "steps": report.summary.steps,
+                 "warm_start_from": warm }),
     )?;
     Ok(wall)
 }
@@ -940,6 +1209,33 @@ pub fn execute(
         in_shard: mine.len(),
         done: mine.len() - pending.len(),
     });
+    // A warm start: the preludes the pending runs need, first, in parallel.
+    if plan.spec.sweep.warm_start.is_some() {
+        let mut seeds: Vec<u64> = pending.iter().map(|r| r.seed).collect();
+        seeds.sort_unstable();
+        seeds.dedup();
+        let next = AtomicUsize::new(0);
+        let error = Mutex::new(None);
+        std::thread::scope(|s| {
+            for _ in 0..jobs.clamp(1, seeds.len().max(1)) {
+                s.spawn(|| {
+                    loop {
+                        let k = next.fetch_add(1, Ordering::SeqCst);
+                        let Some(&seed) = seeds.get(k) else { break };
+                        match run_prelude(plan, out, seed) {
+                            Ok((_, wall_s, ran)) => events(Event::Prelude { seed, wall_s, ran }),
+                            Err(e) => {
+                                error.lock().unwrap().get_or_insert(e);
+                            }
+                        }
+                    }
+                });
+            }
+        });
+        if let Some(e) = error.into_inner().unwrap() {
+            return Err(e);
+        }
+    }
     let next = AtomicUsize::new(0);
     let finished = AtomicUsize::new(0);
     let report = Mutex::new(SweepReport {
@@ -1060,9 +1356,10 @@ fn extract(summary: &Json, o: &OutputSpec, len: usize) -> Option<Json> {
     }
 }
 
-/// Reads every finished run of the sweep in `out` and returns the dataset
-/// (`hoogoven-dataset/1`) and warnings (runs unfinished, observables missing).
-pub fn collect(out: &Path) -> Result<(Json, Vec<String>), String> {
+/// Reads every finished run of the sweep in `out` (with `samples_only`,
+/// not the scatter runs) and returns the dataset (`hoogoven-dataset/1`) and
+/// warnings (runs unfinished, observables missing).
+pub fn collect(out: &Path, samples_only: bool) -> Result<(Json, Vec<String>), String> {
     let mpath = out.join("sweep.json");
     let m = read_json(&mpath).map_err(|e| format!("{e} (is {} a sweep folder?)", out.display()))?;
     if m["format"] != MANIFEST_FORMAT {
@@ -1083,6 +1380,9 @@ pub fn collect(out: &Path) -> Result<(Json, Vec<String>), String> {
     let mut summaries = Vec::new();
     for r in &runs {
         let id = r["id"].as_str().unwrap_or("").to_string();
+        if samples_only && r["role"] == "scatter" {
+            continue;
+        }
         if !is_done(out, &id) {
             warnings.push(format!("{id}: not finished (no done.json); left out"));
             continue;
@@ -1118,6 +1418,7 @@ pub fn collect(out: &Path) -> Result<(Json, Vec<String>), String> {
             "name": o.name, "group": o.group, "kind": o.kind,
             "coords": coords, "units": o.units,
             "lower": o.lower, "upper": o.upper, "constraint": o.constraint,
+            "transform": o.transform,
         }));
     }
     let mut data_runs = Vec::new();
@@ -1153,6 +1454,7 @@ pub fn collect(out: &Path) -> Result<(Json, Vec<String>), String> {
         },
         "parameters": spec.parameters.iter().map(|p| json!({
             "name": p.name, "min": p.min, "max": p.max, "units": p.units, "role": p.role,
+            "scale": p.scale,
         })).collect::<Vec<_>>(),
         "outputs": outputs,
         "runs": data_runs,
