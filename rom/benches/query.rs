@@ -1,6 +1,7 @@
 //! Criterion benchmark of one surrogate query: the example dataset
 //! (`tests/data`, 2 parameters, 4 groups, 10 values) fitted, then
-//! `Model::query_into` inside and outside the box, and a model at full
+//! `Model::query_into` inside and outside the box, the shipped blast model
+//! (`models/ebf-blast.hgm`, logarithmic coordinates), and a model at full
 //! capacity-like size (8 parameters, rank 8, 45 terms, 64 values).
 //!
 //! Run: `cargo bench -p hoogoven-rom --features fit --bench query`.
@@ -77,6 +78,15 @@ fn bench_query(c: &mut Criterion) {
     c.bench_function("query example model outside the box", |b| {
         b.iter(|| m.query_into(black_box(&[0.0025, 1.0]), &mut a))
     });
+    // The shipped blast model: 3 log-scaled parameters, the pressure drop
+    // fitted as ln y (ln and exp in every query).
+    let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/ebf-blast.hgm");
+    let bytes = std::fs::read(&file).expect("models/ebf-blast.hgm");
+    let blast = Model::from_bytes(&bytes).expect("a valid model file");
+    c.bench_function(
+        "query shipped ebf-blast model (3 log params, 12 values)",
+        |b| b.iter(|| blast.query_into(black_box(&[2.0, 500.0, 150000.0]), &mut a)),
+    );
     let big = large_model();
     let q = [0.3, 0.1, 0.5, 0.9, 0.2, 0.7, 0.4, 0.6];
     c.bench_function("query 8 params, rank 8, 45 terms, 64 values", |b| {

@@ -1,17 +1,21 @@
-//! The surrogate against the full solver (issue 6, item 5): a small sweep
-//! of the reduced EBF-like slot `scenes/sweeps/ebf-mini.toml` by the CI plan
-//! `scenes/sweeps/ebf-mini-ci.plan.toml` (12 Latin-hypercube points in a
-//! 4-parameter box, and 3 seeds at the box centre), run with the sweep
-//! engine of `hoogoven sweep` (included by path: the same code), fitted on
-//! part of the points with `hoogoven_rom::fit`, and checked on the points
-//! held out:
-//! - scalar outputs within 5 % relative error, radial profiles within 10 %
-//!   normalised RMSE (RMSE over the profile / RMS of the solver's profile);
-//! - beside each figure, the full solver's own seed-to-seed scatter at the
-//!   box centre, the same measure (the floor a surrogate can approach);
-//! - the fitted constraints hold on a fine grid over the whole box, not only
-//!   at the training points; a query outside the box is flagged with how
-//!   far out.
+//! The surrogate against the full solver (issue 6, item 5), by small
+//! sweeps run with the sweep engine of `hoogoven sweep` (included by path:
+//! the same code), fitted on part of the points with `hoogoven_rom::fit`
+//! and checked on the points held out: scalar outputs within 5 % relative
+//! error, radial profiles within 10 % normalised RMSE (RMSE over the
+//! profile / RMS of the solver's profile).
+//! - Gas distribution: `scenes/sweeps/ebf-blast.plan.toml` (24 Sobol points
+//!   of blast rate, gas temperature and top pressure through one charged
+//!   packing, a warm start; 3 packings at the box centre, whose spread is
+//!   reported beside). A warm-started run is checked against the same
+//!   scene run from t = 0, to the bit.
+//! - Burden descent: `scenes/sweeps/ebf-mini-ci.plan.toml` (12
+//!   Latin-hypercube points in a 4-parameter box of the reduced EBF-like
+//!   slot, 3 seeds at the centre: the solver's own seed-to-seed scatter,
+//!   the floor a surrogate can approach). Its held-out check is ignored
+//!   (see there); its fit is checked for the constraints on a fine grid
+//!   over the whole box, not only at the training points, and for a query
+//!   outside the box being flagged with how far out.
 //!
 //! The sweep folder is kept in the target's temporary folder under the
 //! plan's hash, so a killed test continues its sweep where it stopped.
