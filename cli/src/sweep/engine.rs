@@ -1114,6 +1114,8 @@ pub fn run_one(
     if !same_scene {
         write_atomic(&scene_path, text.as_bytes()).map_err(|e| e.to_string())?;
     }
+    // Resumed from this run's own earlier attempt (not from the prelude).
+    let resumed = resume;
     let warm = match plan.spec.sweep.warm_start {
         Some(_) => {
             let (hash, _, _) = run_prelude(plan, out, run.seed)?;
@@ -1137,7 +1139,7 @@ pub fn run_one(
         &json!({ "id": run.id, "seed": run.seed, "role": run.role, "point": run.point,
                  "params": params, "plan_hash": plan.hash() }),
     )?;
-    on_start(resume);
+    on_start(resumed);
     let t0 = Instant::now();
     let name = scene_path.display().to_string();
     let base = plan
@@ -1179,7 +1181,7 @@ pub fn run_one(
     write_json(
         &dir.join("done.json"),
         &json!({ "id": run.id, "scene_hash": info.hash, "wall_time_s": wall,
-                 "resumed": resume, "steps": report.summary.steps,
+                 "resumed": resumed, "steps": report.summary.steps,
                  "warm_start_from": warm }),
     )?;
     Ok(wall)
