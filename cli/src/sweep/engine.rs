@@ -1015,36 +1015,57 @@ pub fn run_prelude(plan: &Plan, out: &Path, seed: u64) -> Result<(String, f64, b
     let dir = prelude_dir(out, seed);
     let text = plan.prelude_text(seed)?;
     let hash = scene_hash(&text);
-    let scene_path = dir.join("scene.toml");
-    let done = read_json(&dir.join("done.json")).ok();
-    if done.as_ref().and_then(|d| d.get("scene_hash")) == Some(&json!(hash))
-        && std::fs::read_to_string(&scene_path).is_ok_and(|t| t == text)
-    {
+    let is_ready = |d: &Path| {
+        read_json(&d.join("done.json"))
+            .ok()
+            .is_some_and(|j| j.get("scene_hash") == Some(&json!(hash)))
+            && std::fs::read_to_string(d.join("scene.toml")).is_ok_and(|t| t == text)
+    };
+    if is_ready(&dir) {
         return Ok((hash, 0.0, false));
     }
-    std::fs::create_dir_all(&dir).map_err(|e| ioe(&dir, "create the prelude folder", e))?;
-    let _ = std::fs::remove_file(dir.join("done.json"));
+    // Run into a folder of this process's own and rename it into place when
+    // done: shards of one sweep may need the same prelude at once, and a
+    // killed prelude leaves no half-written folder under the final name.
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.subsec_nanos());
+    let tmp = out
+        .join("preludes")
+        .join(format!(".seed-{seed}-{}-{nanos}", std::process::id()));
+    std::fs::create_dir_all(&tmp).map_err(|e| ioe(&tmp, "create the prelude folder", e))?;
+    let scene_path = tmp.join("scene.toml");
     write_atomic(&scene_path, text.as_bytes()).map_err(|e| e.to_string())?;
     let t0 = Instant::now();
     let built = plan.build_prelude(&text)?;
     let end_step = built.steps;
     let info = SceneInfo {
         name: format!("prelude-seed-{seed}"),
-        file: scene_path.display().to_string(),
+        file: dir.join("scene.toml").display().to_string(),
         hash: hash.clone(),
         seed,
     };
     let opts = RunOptions {
-        out: dir.clone(),
+        out: tmp.clone(),
         resume: false,
         also_accept: None,
     };
     run_scene(built, &info, &opts, &mut |_| {}).map_err(|e| format!("prelude seed {seed}: {e}"))?;
     let wall = t0.elapsed().as_secs_f64();
     write_json(
-        &dir.join("done.json"),
+        &tmp.join("done.json"),
         &json!({ "seed": seed, "scene_hash": hash, "end_step": end_step, "wall_time_s": wall }),
     )?;
+    if std::fs::rename(&tmp, &dir).is_err() {
+        if is_ready(&dir) {
+            // Another shard finished the same prelude first: the same bits.
+            let _ = std::fs::remove_dir_all(&tmp);
+        } else {
+            // A prelude of another plan (e.g. another warm_start) is in the way.
+            std::fs::remove_dir_all(&dir).map_err(|e| ioe(&dir, "replace the stale prelude", e))?;
+            std::fs::rename(&tmp, &dir).map_err(|e| ioe(&dir, "move the prelude into place", e))?;
+        }
+    }
     Ok((hash, wall, true))
 }
 
