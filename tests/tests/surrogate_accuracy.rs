@@ -117,6 +117,68 @@ fn predict(model: &Model, params: &[f64], name: &str) -> Vec<f64> {
     a.values()[first..first + len].to_vec()
 }
 
+/// Prints, per output, the worst held-out error of `model` over the runs
+/// `held` (scalars: relative error, limit 5 %; profiles: normalised RMSE,
+/// limit 10 %) beside the spread of the runs `scatter` (each against their
+/// mean, the same measure; headed `spread`), and returns the outputs over
+/// their limit.
+fn held_out_table(
+    ds: &Dataset,
+    model: &Model,
+    held: &[usize],
+    scatter: &[usize],
+    spread: &str,
+) -> Vec<String> {
+    println!(
+        "{:<16} {:>8} {:>7} {:>10} {:>16}  verdict",
+        "output", "kind", "limit", "held-out", spread
+    );
+    let mut failures = Vec::new();
+    for o in &ds.outputs {
+        let limit = if o.len() == 1 { 0.05 } else { 0.10 };
+        let runs: Vec<Vec<f64>> = scatter
+            .iter()
+            .filter_map(|&i| values_of(ds, i, &o.name))
+            .collect();
+        let floor = if runs.len() >= 2 {
+            let mean: Vec<f64> = (0..runs[0].len())
+                .map(|k| runs.iter().map(|s| s[k]).sum::<f64>() / runs.len() as f64)
+                .collect();
+            runs.iter().map(|s| rel_error(s, &mean)).fold(0.0, f64::max)
+        } else {
+            f64::NAN
+        };
+        let mut worst: f64 = 0.0;
+        for &i in held {
+            let Some(truth) = values_of(ds, i, &o.name) else {
+                continue;
+            };
+            let pred = predict(model, &ds.runs[i].params, &o.name);
+            worst = worst.max(rel_error(&pred, &truth));
+        }
+        let ok = worst <= limit;
+        println!(
+            "{:<16} {:>8} {:>6.0}% {:>9.2}% {:>15.2}%  {}",
+            o.name,
+            if o.len() == 1 { "scalar" } else { "profile" },
+            limit * 100.0,
+            worst * 100.0,
+            floor * 100.0,
+            if ok { "ok" } else { "OVER" }
+        );
+        if !ok {
+            failures.push(format!(
+                "{}: held-out error {:.2} % > {:.0} % ({spread} {:.2} %)",
+                o.name,
+                worst * 100.0,
+                limit * 100.0,
+                floor * 100.0
+            ));
+        }
+    }
+    failures
+}
+
 // Known limit, left visible: on 2026-12-15 the CI sweep reached (worst
 // held-out run, solver seed scatter beside it) descent_z0.35 84 % (26 %),
 // descent_z0.65 88 % (14 %), shaft_descent 86 % (13 %), ore_share 17 %
@@ -176,56 +238,7 @@ fn surrogate_matches_the_full_solver_on_held_out_runs() {
 
     // Seed-to-seed scatter of the solver at the centre: each seed against
     // the mean of the seeds, by the same measure.
-    println!(
-        "{:<16} {:>8} {:>10} {:>12} {:>12}  verdict",
-        "output", "kind", "limit", "held-out", "solver seeds"
-    );
-    let mut failures = Vec::new();
-    for o in &ds.outputs {
-        let limit = if o.len() == 1 { 0.05 } else { 0.10 };
-        let seeds: Vec<Vec<f64>> = scatter
-            .iter()
-            .filter_map(|&i| values_of(&ds, i, &o.name))
-            .collect();
-        let floor = if seeds.len() >= 2 {
-            let mean: Vec<f64> = (0..seeds[0].len())
-                .map(|k| seeds.iter().map(|s| s[k]).sum::<f64>() / seeds.len() as f64)
-                .collect();
-            seeds
-                .iter()
-                .map(|s| rel_error(s, &mean))
-                .fold(0.0, f64::max)
-        } else {
-            f64::NAN
-        };
-        let mut worst: f64 = 0.0;
-        for &i in &held {
-            let Some(truth) = values_of(&ds, i, &o.name) else {
-                continue;
-            };
-            let pred = predict(&model, &ds.runs[i].params, &o.name);
-            worst = worst.max(rel_error(&pred, &truth));
-        }
-        let ok = worst <= limit;
-        println!(
-            "{:<16} {:>8} {:>9.0}% {:>11.2}% {:>11.2}%  {}",
-            o.name,
-            if o.len() == 1 { "scalar" } else { "profile" },
-            limit * 100.0,
-            worst * 100.0,
-            floor * 100.0,
-            if ok { "ok" } else { "OVER" }
-        );
-        if !ok {
-            failures.push(format!(
-                "{}: held-out error {:.1} % > {:.0} % (solver seed scatter {:.1} %)",
-                o.name,
-                worst * 100.0,
-                limit * 100.0,
-                floor * 100.0
-            ));
-        }
-    }
+    let failures = held_out_table(&ds, &model, &held, &scatter, "solver seeds");
     assert!(failures.is_empty(), "outputs off the limit: {failures:#?}");
 }
 
@@ -274,49 +287,7 @@ fn the_blast_surrogate_matches_the_full_solver_on_held_out_runs() {
             g.name, g.chosen.basis, g.chosen.rank, g.chosen.ridge
         );
     }
-    println!(
-        "{:<16} {:>8} {:>7} {:>10} {:>16}  verdict",
-        "output", "kind", "limit", "held-out", "packing spread"
-    );
-    let mut failures = Vec::new();
-    for o in &ds.outputs {
-        let limit = if o.len() == 1 { 0.05 } else { 0.10 };
-        let packings: Vec<Vec<f64>> = scatter
-            .iter()
-            .filter_map(|&i| values_of(ds, i, &o.name))
-            .collect();
-        let mean: Vec<f64> = (0..packings[0].len())
-            .map(|k| packings.iter().map(|s| s[k]).sum::<f64>() / packings.len() as f64)
-            .collect();
-        let spread = packings
-            .iter()
-            .map(|s| rel_error(s, &mean))
-            .fold(0.0, f64::max);
-        let mut worst: f64 = 0.0;
-        for &i in &held {
-            let truth = values_of(ds, i, &o.name).expect("every held-out run has the output");
-            let pred = predict(&model, &ds.runs[i].params, &o.name);
-            worst = worst.max(rel_error(&pred, &truth));
-        }
-        let ok = worst <= limit;
-        println!(
-            "{:<16} {:>8} {:>6.0}% {:>9.2}% {:>15.2}%  {}",
-            o.name,
-            if o.len() == 1 { "scalar" } else { "profile" },
-            limit * 100.0,
-            worst * 100.0,
-            spread * 100.0,
-            if ok { "ok" } else { "OVER" }
-        );
-        if !ok {
-            failures.push(format!(
-                "{}: held-out error {:.2} % > {:.0} %",
-                o.name,
-                worst * 100.0,
-                limit * 100.0
-            ));
-        }
-    }
+    let failures = held_out_table(ds, &model, &held, &scatter, "packing spread");
     assert!(failures.is_empty(), "outputs off the limit: {failures:#?}");
 }
 
