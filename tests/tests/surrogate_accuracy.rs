@@ -13,9 +13,11 @@
 //!   Latin-hypercube points in a 4-parameter box of the reduced EBF-like
 //!   slot, 3 seeds at the centre: the solver's own seed-to-seed scatter,
 //!   the floor a surrogate can approach). Its held-out check is ignored
-//!   (see there); its fit is checked for the constraints on a fine grid
-//!   over the whole box, not only at the training points, and for a query
-//!   outside the box being flagged with how far out.
+//!   (see there), so CI runs no descent sweep. A descent fit of the same
+//!   box, from the shipped model's committed dataset, is checked for the
+//!   constraints on a fine grid over the whole box, not only at the
+//!   training points, and for a query outside the box being flagged with
+//!   how far out.
 //!
 //! The sweep folder is kept in the target's temporary folder under the
 //! plan's hash, so a killed test continues its sweep where it stopped.
@@ -368,9 +370,18 @@ fn first_difference(a: &serde_json::Value, b: &serde_json::Value, at: &str) -> O
     }
 }
 
+/// The constraints of a descent fit hold on a fine grid over the whole box,
+/// not only at the training points, and a query outside the box is flagged
+/// with how far out. The data are the shipped descent model's committed
+/// dataset (`models/ebf-reduced.dataset.json`: 15 runs of the same 4
+/// parameters as the CI plan), fitted here with the CI options, so CI does
+/// not run a descent sweep for this check.
 #[test]
 fn constraints_hold_on_a_fine_grid_and_outside_is_flagged() {
-    let (_, ds) = sweep_dataset();
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/ebf-reduced.dataset.json");
+    let text = std::fs::read_to_string(&file).expect("the committed descent dataset");
+    let ds =
+        Dataset::from_json_in(&text, "models/ebf-reduced.dataset.json").expect("a valid dataset");
     let options = FitOptions {
         ranks: vec![1, 2, 3, 4],
         bases: vec![
