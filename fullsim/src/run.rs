@@ -147,12 +147,14 @@ pub fn run_scene(
                 ckpt_path.display()
             )));
         }
-        let loaded = match load_checkpoint(&ckpt_path, &mut sim, &info.hash) {
-            Err(crate::io::CheckpointError::SceneMismatch { .. }) if opts.also_accept.is_some() => {
-                let other = opts.also_accept.as_deref().unwrap_or_default();
+        let loaded = match (
+            load_checkpoint(&ckpt_path, &mut sim, &info.hash),
+            &opts.also_accept,
+        ) {
+            (Err(crate::io::CheckpointError::SceneMismatch { .. }), Some(other)) => {
                 load_checkpoint(&ckpt_path, &mut sim, other)
             }
-            r => r,
+            (r, _) => r,
         };
         loaded.map_err(|e| RunError::Resume(e.to_string()))?;
         let t = sim.clock.time;

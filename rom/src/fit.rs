@@ -667,6 +667,7 @@ fn fit_group(
     };
     let mut spans = vec![];
     let mut values = data.values.clone();
+    let mut is_log = vec![false; m];
     for (oi, &o) in data.outputs.iter().enumerate() {
         let out = &dataset.outputs[o];
         let (a, b) = (data.offsets[oi], data.offsets[oi] + out.len());
@@ -704,17 +705,22 @@ fn fit_group(
         if out.transform == Transform::Log {
             // The fit holds ln y: a positive y needs no bound, a positive
             // bound maps to its logarithm, monotonicity is kept.
-            for row in values.iter_mut() {
-                for x in &mut row[a..b] {
-                    *x = x.ln();
-                }
-            }
+            is_log[a..b].fill(true);
             lo = lo.filter(|&l| l > 0.0).map(f64::ln);
             hi = hi.map(f64::ln);
         }
         for v in a..b {
             layout.lower[v] = lo;
             layout.upper[v] = hi;
+        }
+    }
+    // `truth`: the values in output units (shares normalised), for the
+    // held-out report; `values`: what the fit approximates (ln y where
+    // `is_log`).
+    let truth = values.clone();
+    for row in values.iter_mut() {
+        for (x, _) in row.iter_mut().zip(&is_log).filter(|(_, l)| **l) {
+            *x = x.ln();
         }
     }
     if !options.constrain {
@@ -852,26 +858,14 @@ fn fit_group(
         .collect();
     // Per value: the squared error in the fitted quantity (ln y for a log
     // output: the model's error estimate) and in output units (the report).
-    let is_log: Vec<bool> = {
-        let mut l = vec![false; m];
-        for (oi, &o) in data.outputs.iter().enumerate() {
-            let (a, b) = spans[oi];
-            l[a..b].fill(dataset.outputs[o].transform == Transform::Log);
-        }
-        l
-    };
     let mut sse = vec![0.0; m];
     let mut sse_out = vec![0.0; m];
     for r in fold_fits {
         for (i, y) in r? {
             for v in 0..m {
                 sse[v] += (y[v] - values[i][v]).powi(2);
-                let (pred, truth) = if is_log[v] {
-                    (y[v].exp(), values[i][v].exp())
-                } else {
-                    (y[v], values[i][v])
-                };
-                sse_out[v] += (pred - truth).powi(2);
+                let pred = if is_log[v] { y[v].exp() } else { y[v] };
+                sse_out[v] += (pred - truth[i][v]).powi(2);
             }
         }
     }
@@ -926,15 +920,9 @@ fn fit_group(
             log: out.transform == Transform::Log,
         });
         let e2: f64 = sse_out[a..b].iter().sum::<f64>() / (n * (b - a)) as f64;
-        let y2: f64 = values
+        let y2: f64 = truth
             .iter()
-            .map(|r| {
-                r[a..b]
-                    .iter()
-                    .zip(&is_log[a..b])
-                    .map(|(&x, &l)| if l { (2.0 * x).exp() } else { x * x })
-                    .sum::<f64>()
-            })
+            .map(|r| r[a..b].iter().map(|x| x * x).sum::<f64>())
             .sum::<f64>()
             / (n * (b - a)) as f64;
         heldout.push(OutputError {

@@ -1015,11 +1015,12 @@ pub fn run_prelude(plan: &Plan, out: &Path, seed: u64) -> Result<(String, f64, b
     let dir = prelude_dir(out, seed);
     let text = plan.prelude_text(seed)?;
     let hash = scene_hash(&text);
+    // done.json is written last and the folder renamed into place whole, so
+    // its scene hash says whether the prelude is this one and complete.
     let is_ready = |d: &Path| {
         read_json(&d.join("done.json"))
             .ok()
             .is_some_and(|j| j.get("scene_hash") == Some(&json!(hash)))
-            && std::fs::read_to_string(d.join("scene.toml")).is_ok_and(|t| t == text)
     };
     if is_ready(&dir) {
         return Ok((hash, 0.0, false));
@@ -1208,6 +1209,25 @@ pub fn run_one(
     Ok(wall)
 }
 
+/// Calls `f(k)` for every `k < n` on `jobs` threads (at least one, at most
+/// `n`), each thread taking the next `k` as it gets free.
+fn parallel_for(n: usize, jobs: usize, f: impl Fn(usize) + Sync) {
+    let next = AtomicUsize::new(0);
+    std::thread::scope(|s| {
+        for _ in 0..jobs.clamp(1, n.max(1)) {
+            s.spawn(|| {
+                loop {
+                    let k = next.fetch_add(1, Ordering::SeqCst);
+                    if k >= n {
+                        break;
+                    }
+                    f(k);
+                }
+            });
+        }
+    });
+}
+
 /// Runs every unfinished run of `shard` with `jobs` parallel workers (one
 /// thread each). Failed runs are reported and left without a done marker
 /// (the next sweep retries them); the others go on.
@@ -1237,72 +1257,55 @@ pub fn execute(
         let mut seeds: Vec<u64> = pending.iter().map(|r| r.seed).collect();
         seeds.sort_unstable();
         seeds.dedup();
-        let next = AtomicUsize::new(0);
         let error = Mutex::new(None);
-        std::thread::scope(|s| {
-            for _ in 0..jobs.clamp(1, seeds.len().max(1)) {
-                s.spawn(|| {
-                    loop {
-                        let k = next.fetch_add(1, Ordering::SeqCst);
-                        let Some(&seed) = seeds.get(k) else { break };
-                        match run_prelude(plan, out, seed) {
-                            Ok((_, wall_s, ran)) => events(Event::Prelude { seed, wall_s, ran }),
-                            Err(e) => {
-                                error.lock().unwrap().get_or_insert(e);
-                            }
-                        }
-                    }
-                });
+        parallel_for(seeds.len(), jobs, |k| {
+            let seed = seeds[k];
+            match run_prelude(plan, out, seed) {
+                Ok((_, wall_s, ran)) => events(Event::Prelude { seed, wall_s, ran }),
+                Err(e) => {
+                    error.lock().unwrap().get_or_insert(e);
+                }
             }
         });
         if let Some(e) = error.into_inner().unwrap() {
             return Err(e);
         }
     }
-    let next = AtomicUsize::new(0);
     let finished = AtomicUsize::new(0);
     let report = Mutex::new(SweepReport {
         skipped: mine.len() - pending.len(),
         ..Default::default()
     });
-    let jobs = jobs.clamp(1, pending.len().max(1));
-    std::thread::scope(|s| {
-        for _ in 0..jobs {
-            s.spawn(|| {
-                loop {
-                    let k = next.fetch_add(1, Ordering::SeqCst);
-                    let Some(run) = pending.get(k) else { break };
-                    let mut on_start = |resume| {
-                        events(Event::Started {
-                            id: run.id.clone(),
-                            resume,
-                        })
-                    };
-                    match run_one(plan, out, run, &mut on_start) {
-                        Ok(wall) => {
-                            let f = finished.fetch_add(1, Ordering::SeqCst) + 1;
-                            report.lock().unwrap().ran.push(run.id.clone());
-                            events(Event::Finished {
-                                id: run.id.clone(),
-                                wall_s: wall,
-                                finished: f,
-                                pending: pending.len(),
-                            });
-                        }
-                        Err(e) => {
-                            report
-                                .lock()
-                                .unwrap()
-                                .failed
-                                .push((run.id.clone(), e.clone()));
-                            events(Event::Failed {
-                                id: run.id.clone(),
-                                error: e,
-                            });
-                        }
-                    }
-                }
-            });
+    parallel_for(pending.len(), jobs, |k| {
+        let run = pending[k];
+        let mut on_start = |resume| {
+            events(Event::Started {
+                id: run.id.clone(),
+                resume,
+            })
+        };
+        match run_one(plan, out, run, &mut on_start) {
+            Ok(wall) => {
+                let f = finished.fetch_add(1, Ordering::SeqCst) + 1;
+                report.lock().unwrap().ran.push(run.id.clone());
+                events(Event::Finished {
+                    id: run.id.clone(),
+                    wall_s: wall,
+                    finished: f,
+                    pending: pending.len(),
+                });
+            }
+            Err(e) => {
+                report
+                    .lock()
+                    .unwrap()
+                    .failed
+                    .push((run.id.clone(), e.clone()));
+                events(Event::Failed {
+                    id: run.id.clone(),
+                    error: e,
+                });
+            }
         }
     });
     let mut r = report.into_inner().unwrap();
