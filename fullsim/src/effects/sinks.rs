@@ -61,6 +61,15 @@ pub struct Sink {
     pub reason: RemovalReason,
     /// Acts from this time on [s].
     pub start: f64,
+    /// Acts before this time only; `None`: to the end [s].
+    pub stop: Option<f64>,
+}
+
+impl Sink {
+    /// Whether the sink acts at time `t` [s].
+    pub fn acts_at(&self, t: f64) -> bool {
+        t >= self.start && self.stop.is_none_or(|stop| t < stop)
+    }
 }
 
 /// All sinks of a scene, checked every `every` steps.
@@ -108,7 +117,7 @@ impl Effect for SinkEffect {
         // the particles nearest the bottom of its region, deterministically.
         let mut taken = vec![false; p.owned()];
         for (s, sink) in self.sinks.iter().enumerate() {
-            if ctx.clock.time < sink.start {
+            if !sink.acts_at(ctx.clock.time) {
                 continue;
             }
             let mut cands: Vec<(f64, u64, u32, f64)> = Vec::new();

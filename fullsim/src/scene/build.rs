@@ -1273,6 +1273,15 @@ fn build_sinks(ctx: &Ctx, spec: &SceneFile, dt: f64) -> Result<SinkEffect, Scene
         if !(k.start.is_finite() && k.start >= 0.0) {
             return Err(ctx.err(f("start"), k.start, "must be a time >= 0 [s]"));
         }
+        if let Some(stop) = k.stop
+            && !(stop.is_finite() && stop > k.start)
+        {
+            return Err(ctx.err(
+                f("stop"),
+                stop,
+                &format!("must be a time after start = {} s [s]", k.start),
+            ));
+        }
         sinks.push(Sink {
             name: k.name.clone(),
             region,
@@ -1280,6 +1289,7 @@ fn build_sinks(ctx: &Ctx, spec: &SceneFile, dt: f64) -> Result<SinkEffect, Scene
             rate,
             reason,
             start: k.start,
+            stop: k.stop,
         });
     }
     Ok(SinkEffect::new(sinks, every))

@@ -222,6 +222,8 @@ pub struct SinkSpec {
     /// The sink acts from this time on (e.g. outlets opened after a fill) [s].
     #[serde(default)]
     pub start: f64,
+    /// The sink stops acting at this time; omitted: it acts to the end [s].
+    pub stop: Option<f64>,
 }
 
 fn default_reason() -> String {
