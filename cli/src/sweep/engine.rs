@@ -319,14 +319,15 @@ impl Plan {
             }
             if let Some(path) = paths
                 .iter()
-                .find(|p| s.warm_start.is_some() && (!p.starts_with("gas.") || *p == "gas.start"))
+                .find(|p| s.warm_start.is_some() && acts_from(p).is_none())
             {
                 return Err(perr(
                     file,
                     &f("path"),
                     path,
-                    "a gas.* field other than gas.start: with sweep.warm_start every run \
-                     of a seed shares all that happens before the gas starts",
+                    "a field that acts only from a start time: gas.* (not gas.start) or \
+                     sinks.*.* (not start or stop); with sweep.warm_start every run of a \
+                     seed shares all that happens before then",
                 ));
             }
             let mut is_int = None;
@@ -537,21 +538,30 @@ impl Plan {
                 _ => None,
             }
         };
-        let Some(start) = number("gas.start") else {
-            return Err(perr(
-                file,
-                field,
-                t,
-                "a base scene with gas.start set (the swept gas fields act from then)",
-            ));
-        };
-        if t > start {
-            return Err(perr(
-                file,
-                field,
-                t,
-                &format!("<= gas.start = {start} s (the prelude must end before the gas acts)"),
-            ));
+        for path in self.spec.parameters.iter().flat_map(|p| p.path.paths()) {
+            let Some(from) = acts_from(&path) else {
+                continue; // refused with the parameters
+            };
+            // A sink without `start` acts from t = 0.
+            let start = number(&from).or(from.starts_with("sinks").then_some(0.0));
+            let Some(start) = start else {
+                return Err(perr(
+                    file,
+                    field,
+                    t,
+                    &format!("a base scene with {from} set (the swept {path} acts from then)"),
+                ));
+            };
+            if t > start {
+                return Err(perr(
+                    file,
+                    field,
+                    t,
+                    &format!(
+                        "<= {from} = {start} s (the prelude must end before the swept {path} acts)"
+                    ),
+                ));
+            }
         }
         if let Some(end) = number("run.end_time")
             && t >= end
@@ -1002,6 +1012,25 @@ pub fn run_dir(out: &Path, id: &str) -> PathBuf {
 /// True when the run has its done marker.
 pub fn is_done(out: &Path, id: &str) -> bool {
     run_dir(out, id).join("done.json").is_file()
+}
+
+/// The field whose time a swept `path` acts from, when it acts only from
+/// then (a warm start may sweep it): `gas.start` for a gas field, the
+/// sink's `start` for a field of a sink. `None` for any other field, and
+/// for the start and stop times themselves.
+fn acts_from(path: &str) -> Option<String> {
+    let (owner, field) = path.rsplit_once('.')?;
+    if path.starts_with("gas.") {
+        return (path != "gas.start").then(|| "gas.start".to_string());
+    }
+    // "sinks.N" or "sinks[name=X]": a field of one sink.
+    let is_sink = owner.strip_prefix("sinks").is_some_and(|rest| {
+        (rest.starts_with('[') && rest.ends_with(']'))
+            || rest
+                .strip_prefix('.')
+                .is_some_and(|n| !n.is_empty() && n.bytes().all(|b| b.is_ascii_digit()))
+    });
+    (is_sink && field != "start" && field != "stop").then(|| format!("{owner}.start"))
 }
 
 /// Folder of the warm-start prelude of scene seed `seed`.
