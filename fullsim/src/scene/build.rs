@@ -1279,7 +1279,7 @@ fn build_sinks(ctx: &Ctx, spec: &SceneFile, dt: f64) -> Result<SinkEffect, Scene
             return Err(ctx.err(
                 f("stop"),
                 stop,
-                &format!("must be a time after start = {} s [s]", k.start),
+                format!("must be a time after start = {} s [s]", k.start),
             ));
         }
         sinks.push(Sink {
