@@ -8,7 +8,7 @@
 use std::path::PathBuf;
 
 use hoogoven_rom::dataset::Dataset;
-use hoogoven_rom::fit::{BasisChoice, FitOptions, FitReport, fit_dataset_with_report};
+use hoogoven_rom::fit::{BasisChoice, FitOptions, FitReport, Selection, fit_dataset_with_report};
 use hoogoven_rom::json::{model_summary_json, write_model};
 use serde_json::json;
 
@@ -39,7 +39,10 @@ pub struct FitArgs {
     #[arg(long, value_delimiter = ',', default_value = "1,2,3,4,5,6,7,8")]
     pub ranks: Vec<usize>,
     /// Total degrees of the Legendre polynomials to try, comma-separated (0..=6; empty for none).
-    #[arg(long, value_delimiter = ',', default_value = "1,2,3,4")]
+    /// Degree 0 is the constant: an output that does not depend on the parameters beyond its
+    /// noise. Of the configurations within one standard error of the least cross-validated
+    /// error, the one with the fewest coefficients is chosen.
+    #[arg(long, value_delimiter = ',', default_value = "0,1,2,3,4")]
     pub degrees: Vec<String>,
     /// Widths of the Gaussian RBFs to try, relative to the centre spacing (empty for none).
     #[arg(long, value_delimiter = ',', default_value = "1,2")]
@@ -56,6 +59,10 @@ pub struct FitArgs {
     /// Points of the dense constraint set in the parameter box.
     #[arg(long, default_value_t = 400)]
     pub dense_points: usize,
+    /// How to choose from the cross-validation: "one-se" (the simplest fit within one standard
+    /// error of the least CV error) or "least" (the least CV error), to compare.
+    #[arg(long, default_value = "one-se", value_parser = ["one-se", "least"])]
+    pub select: String,
     /// Fit without the physics constraints (ridge least squares only), to compare.
     #[arg(long)]
     pub unconstrained: bool,
@@ -108,6 +115,11 @@ pub fn run(args: &FitArgs) -> Result<(), String> {
         seed: args.seed,
         constrain: !args.unconstrained,
         dense_points: args.dense_points,
+        selection: if args.select == "least" {
+            Selection::LeastError
+        } else {
+            Selection::OneStandardError
+        },
         ..FitOptions::default()
     };
     eprintln!(
@@ -203,6 +215,10 @@ fn report_json(report: &FitReport, options: &FitOptions) -> serde_json::Value {
         .collect();
     json!({
         "folds": options.folds, "seed": options.seed, "constrained": options.constrain,
+        "selection": match options.selection {
+            Selection::OneStandardError => "one-se",
+            Selection::LeastError => "least",
+        },
         "dense_points": options.dense_points, "fit_time_s": report.fit_time_s,
         "warnings": report.warnings, "groups": groups,
     })

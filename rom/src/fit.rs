@@ -84,6 +84,21 @@ pub struct FitOptions {
     pub max_exchange_rounds: usize,
     /// Clarabel iteration limit.
     pub max_iter: u32,
+    /// How the configuration is chosen from the cross-validation.
+    pub selection: Selection,
+}
+
+/// How the fit chooses basis, rank and ridge from the cross-validation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Selection {
+    /// Of the configurations within one standard error (over the folds) of
+    /// the least CV error, the one with the fewest coefficients (Breiman et
+    /// al. 1984; Hastie, Tibshirani & Friedman, The Elements of Statistical
+    /// Learning, 2nd ed., 7.10).
+    OneStandardError,
+    /// The least CV error; a richer configuration must beat a simpler one
+    /// by 1 % (the rule before 2026-12-15, kept to compare).
+    LeastError,
 }
 
 impl Default for FitOptions {
@@ -91,6 +106,7 @@ impl Default for FitOptions {
         FitOptions {
             ranks: (1..=MAX_RANK).collect(),
             bases: vec![
+                BasisChoice::Legendre { degree: 0 },
                 BasisChoice::Legendre { degree: 1 },
                 BasisChoice::Legendre { degree: 2 },
                 BasisChoice::Legendre { degree: 3 },
@@ -106,6 +122,7 @@ impl Default for FitOptions {
             check_points: 2000,
             max_exchange_rounds: 8,
             max_iter: 200,
+            selection: Selection::OneStandardError,
         }
     }
 }
@@ -799,36 +816,73 @@ fn fit_group(
             out
         })
         .collect();
+    // Per (basis, rank): the ridge of least CV error, with that error's
+    // standard error over the folds and the configuration's number of
+    // coefficients.
     let mut cv_table = vec![];
-    let mut best: Option<CvRow> = None;
+    let mut candidates: Vec<(CvRow, f64, usize)> = vec![];
     for (bi, &choice) in options.bases.iter().enumerate() {
+        let Some(n_terms) = make_terms(choice, d, &s_all).map(|t| t.n_terms) else {
+            continue;
+        };
         for &r in &options.ranks {
-            let mut row_best: Option<CvRow> = None;
+            let mut row_best: Option<(CvRow, f64)> = None;
             for (li, &ridge) in options.ridges.iter().enumerate() {
                 let sse: f64 = fold_sse.iter().map(|f| f[bi][li][r]).sum();
                 if !sse.is_finite() {
                     continue;
                 }
+                let mse = sse / (n * m) as f64;
                 let row = CvRow {
                     basis: choice,
                     rank: r,
                     ridge,
-                    cv_rmse: (sse / (n * m) as f64).sqrt(),
+                    cv_rmse: mse.sqrt(),
                 };
-                if row_best.is_none_or(|b| row.cv_rmse < b.cv_rmse) {
-                    row_best = Some(row);
+                // Standard error of the mean squared error over the folds.
+                let per_fold: Vec<f64> = fold_sse
+                    .iter()
+                    .zip(&folds)
+                    .map(|(f, (_, test))| f[bi][li][r] / (test.len() * m) as f64)
+                    .collect();
+                let kf = per_fold.len() as f64;
+                let mean = per_fold.iter().sum::<f64>() / kf;
+                let var = per_fold.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (kf - 1.0);
+                let se = (var / kf).sqrt();
+                if row_best.is_none_or(|(b, _)| row.cv_rmse < b.cv_rmse) {
+                    row_best = Some((row, se));
                 }
             }
-            if let Some(row) = row_best {
+            if let Some((row, se)) = row_best {
                 cv_table.push(row);
-                // NOTE: a richer configuration must beat the simpler one by
-                // 1 % to be chosen, so noise does not buy rank or degree.
-                if best.is_none_or(|b| row.cv_rmse < 0.99 * b.cv_rmse) {
-                    best = Some(row);
-                }
+                candidates.push((row, se, r * n_terms));
             }
         }
     }
+    // The one-standard-error rule (Breiman et al. 1984; Hastie, Tibshirani
+    // & Friedman, The Elements of Statistical Learning, 2nd ed., 7.10): of
+    // the configurations whose CV error is within one standard error of the
+    // least, the one with the fewest coefficients. With a handful of noisy
+    // runs, CV cannot tell a richer fit from the noise it absorbs.
+    let least = candidates
+        .iter()
+        .min_by(|a, b| a.0.cv_rmse.total_cmp(&b.0.cv_rmse))
+        .map(|&(row, se, _)| (row.cv_rmse * row.cv_rmse, se));
+    let best: Option<CvRow> = match options.selection {
+        Selection::OneStandardError => least.and_then(|(mse, se)| {
+            candidates
+                .iter()
+                .filter(|(row, _, _)| row.cv_rmse * row.cv_rmse <= mse + se)
+                .min_by(|a, b| a.2.cmp(&b.2).then(a.0.cv_rmse.total_cmp(&b.0.cv_rmse)))
+                .map(|&(row, _, _)| row)
+        }),
+        Selection::LeastError => candidates
+            .iter()
+            .fold(None, |best, &(row, _, _)| match best {
+                Some(b) if row.cv_rmse >= 0.99 * b.cv_rmse => Some(b),
+                _ => Some(row),
+            }),
+    };
     let Some(chosen) = best else {
         return Err(FitError::NoCandidate {
             group: gname,

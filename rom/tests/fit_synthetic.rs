@@ -12,7 +12,9 @@ use hoogoven_rom::Model;
 use hoogoven_rom::dataset::{
     Constraint, Dataset, Kind, Output, Parameter, Provenance, Role, Run, Scale, Transform,
 };
-use hoogoven_rom::fit::{BasisChoice, FitError, FitOptions, fit_dataset, fit_dataset_with_report};
+use hoogoven_rom::fit::{
+    BasisChoice, FitError, FitOptions, Selection, fit_dataset, fit_dataset_with_report,
+};
 
 /// Deterministic standard normal numbers (Box-Muller on an LCG).
 struct Noise(u64);
@@ -597,4 +599,139 @@ fn logarithms_of_non_positive_numbers_are_refused() {
     );
     let e = ds.validate("d.json").unwrap_err();
     assert_eq!(e.field, "outputs[0].transform");
+}
+
+/// Ordinary least squares of y on (1, x0, x1): the coefficients.
+fn plane_fit(xs: &[Vec<f64>], ys: &[f64]) -> [f64; 3] {
+    let mut g = [[0.0; 3]; 3];
+    let mut r = [0.0; 3];
+    for (x, &y) in xs.iter().zip(ys) {
+        let b = [1.0, x[0], x[1]];
+        for i in 0..3 {
+            r[i] += b[i] * y;
+            for j in 0..3 {
+                g[i][j] += b[i] * b[j];
+            }
+        }
+    }
+    // Gaussian elimination (the design is well-conditioned).
+    for c in 0..3 {
+        for k in c + 1..3 {
+            let f = g[k][c] / g[c][c];
+            for j in c..3 {
+                g[k][j] -= f * g[c][j];
+            }
+            r[k] -= f * r[c];
+        }
+    }
+    let mut x = [0.0; 3];
+    for c in (0..3).rev() {
+        let s: f64 = (c + 1..3).map(|j| g[c][j] * x[j]).sum();
+        x[c] = (r[c] - s) / g[c][c];
+    }
+    x
+}
+
+/// With a handful of noisy runs (9, as a small sweep gives), the fit
+/// chooses the simplest configuration the cross-validation cannot tell
+/// from the best (the one-standard-error rule): an output that does not
+/// depend on the parameters should get the constant, a linear one the
+/// plane, not a richer basis that absorbs the noise. Over 12 draws of the
+/// noise, the fits' RMS distance from the truth on an 11 x 11 grid of the
+/// box, beside the oracle's (least squares of the true form on the same
+/// runs: the mean, and a plane) and the least-CV-error rule's: the rule
+/// must bring the fits at least a quarter closer to the truth than the
+/// least-error rule, and within twice the oracle's distance.
+#[test]
+fn noisy_small_sweeps_get_the_simplest_fit_within_the_noise() {
+    let sigma = 0.02;
+    let truth = |x: &[f64]| (1.0, 1.0 + 0.5 * x[0] - 0.3 * x[1]);
+    let grid: Vec<[f64; 2]> = (0..=10)
+        .flat_map(|i| (0..=10).map(move |j| [i as f64 / 10.0, j as f64 / 10.0]))
+        .collect();
+    let n = 2.0 * grid.len() as f64;
+    let draws = 12;
+    let (mut one_se, mut least, mut oracle) = (0.0, 0.0, 0.0);
+    let mut picks = vec![];
+    for seed in 1..=draws {
+        let ds = dataset(
+            vec![
+                param("a", 0.0, 1.0, Role::None),
+                param("b", 0.0, 1.0, Role::None),
+            ],
+            vec![
+                output("flat", "flat", 0, Constraint::None),
+                output("plane", "plane", 0, Constraint::None),
+            ],
+            9,
+            seed,
+            |x, n| {
+                let (f, p) = truth(x);
+                vec![vec![f + sigma * n.normal()], vec![p + sigma * n.normal()]]
+            },
+        );
+        // RMS distance of a fit from the truth on the grid, over both outputs.
+        let off = |selection: Selection, picks: &mut Vec<String>| -> f64 {
+            let options = FitOptions {
+                selection,
+                ..light()
+            };
+            let (model, report) = fit_dataset_with_report(&ds, &options).unwrap();
+            for g in &report.groups {
+                picks.push(format!(
+                    "seed {seed} {selection:?} {}: {} rank {}",
+                    g.name, g.chosen.basis, g.chosen.rank
+                ));
+            }
+            let (_, _, fi, _) = model.output_location("flat").unwrap();
+            let (_, _, pi, _) = model.output_location("plane").unwrap();
+            let ss: f64 = grid
+                .iter()
+                .map(|x| {
+                    let a = model.query(x).unwrap();
+                    let (f, p) = truth(x);
+                    (a.values()[fi] - f).powi(2) + (a.values()[pi] - p).powi(2)
+                })
+                .sum();
+            (ss / n).sqrt()
+        };
+        one_se += off(Selection::OneStandardError, &mut picks) / draws as f64;
+        least += off(Selection::LeastError, &mut picks) / draws as f64;
+        let xs: Vec<Vec<f64>> = ds.runs.iter().map(|r| r.params.clone()).collect();
+        let value = |name: &str| -> Vec<f64> {
+            ds.runs
+                .iter()
+                .map(|r| r.values[name].as_ref().unwrap()[0].unwrap())
+                .collect()
+        };
+        let flat = value("flat");
+        let mean = flat.iter().sum::<f64>() / flat.len() as f64;
+        let c = plane_fit(&xs, &value("plane"));
+        let ss: f64 = grid
+            .iter()
+            .map(|x| {
+                let (f, p) = truth(x);
+                (mean - f).powi(2) + (c[0] + c[1] * x[0] + c[2] * x[1] - p).powi(2)
+            })
+            .sum();
+        oracle += (ss / n).sqrt() / draws as f64;
+    }
+    eprintln!(
+        "mean RMS off the truth, in noise widths: one-SE rule {:.3}, least CV error {:.3}, oracle {:.3}\n{picks:#?}",
+        one_se / sigma,
+        least / sigma,
+        oracle / sigma
+    );
+    assert!(
+        one_se <= 0.75 * least,
+        "one-SE rule {:.3} sigma, least-error rule {:.3} sigma",
+        one_se / sigma,
+        least / sigma
+    );
+    assert!(
+        one_se <= 2.0 * oracle,
+        "one-SE rule {:.3} sigma, oracle {:.3} sigma",
+        one_se / sigma,
+        oracle / sigma
+    );
 }
