@@ -9,15 +9,14 @@
 //!   packing, a warm start; 3 packings at the box centre, whose spread is
 //!   reported beside). A warm-started run is checked against the same
 //!   scene run from t = 0, to the bit.
-//! - Burden descent: `scenes/sweeps/ebf-mini-ci.plan.toml` (12
-//!   Latin-hypercube points in a 4-parameter box of the reduced EBF-like
-//!   slot, 3 seeds at the centre: the solver's own seed-to-seed scatter,
-//!   the floor a surrogate can approach). Its held-out check is ignored
-//!   (see there), so CI runs no descent sweep. A descent fit of the same
-//!   box, from the shipped model's committed dataset, is checked for the
-//!   constraints on a fine grid over the whole box, not only at the
-//!   training points, and for a query outside the box being flagged with
-//!   how far out.
+//! - Burden descent: `scenes/sweeps/ebf-cold-ci.plan.toml` (12 Sobol
+//!   points of raceway rate and ore per layer in the reduced EBF-like cold
+//!   slot, where all the burden leaves at the raceways at the set rate; 3
+//!   seeds at the centre: the solver's own seed-to-seed scatter, the floor
+//!   a surrogate can approach). A descent fit of the shipped model's
+//!   committed dataset (4 parameters) is checked for the constraints on a
+//!   fine grid over the whole box, not only at the training points, and
+//!   for a query outside the box being flagged with how far out.
 //!
 //! The sweep folder is kept in the target's temporary folder under the
 //! plan's hash, so a killed test continues its sweep where it stopped.
@@ -35,7 +34,7 @@ use hoogoven_rom::model::Model;
 use std::path::{Path, PathBuf};
 
 fn plan_path() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/sweeps/ebf-mini-ci.plan.toml")
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/sweeps/ebf-cold-ci.plan.toml")
 }
 
 /// Runs (or continues) the CI sweep once per test process and returns its
@@ -181,16 +180,20 @@ fn held_out_table(
     failures
 }
 
-// Known limit, left visible: on 2026-12-15 the CI sweep reached (worst
-// held-out run, solver seed scatter beside it) descent_z0.35 84 % (26 %),
-// descent_z0.65 88 % (14 %), shaft_descent 86 % (13 %), ore_share 17 %
-// (7 %), hearth_force 18 % (13 %): the 5 s runs of the 450-particle slot
-// scatter above the 5 % / 10 % limits by themselves, and 10
-// training runs do not pin down a 4-parameter response. The shipped
-// model's longer sweep is at its noise floor (docs/sweeps.md). The limits
-// stay the issue's; the scene must get quieter, not the check wider.
+/// The accuracy check on the descent sweep: 12 Sobol points of the
+/// two raceways' rates in the cold slot, all from one bed (seed 1, a warm
+/// start at 8 s), fitted on 9 and checked on the 3 held out (every fourth
+/// point from the second): the shaft descent and the hearth force within
+/// 5 % relative error, the descent profiles at two heights and the ore
+/// share by radius within 10 % normalised RMSE. Beside each, the spread of
+/// three beds of the same charge (seeds 1-3) at the box centre, by the same
+/// measure: what the answer owes to the random packing (reported).
+///
+/// In `ebf-mini.toml` (pellets removed wherever they reach a drawn line,
+/// each run its own bed) the same check failed by 17-88 %: the outflow
+/// there is set by no parameter, and the solver's own scatter was 13-26 %
+/// (docs/sweeps.md).
 #[test]
-#[ignore = "the CI scene's own seed scatter (13-26 %) exceeds the 5/10 % limits; see the comment and docs/sweeps.md"]
 fn surrogate_matches_the_full_solver_on_held_out_runs() {
     let (plan, ds) = sweep_dataset();
     let n_samples = plan.spec.sweep.samples;
@@ -201,35 +204,26 @@ fn surrogate_matches_the_full_solver_on_held_out_runs() {
         "every run of the plan is in the dataset"
     );
 
-    // Held out: every fifth sample point from the third (2 of 10), spread
-    // over the design.
+    // Held out: every fourth sample point from the second (3 of 12),
+    // spread over the design.
     let held: Vec<usize> = (0..ds.runs.len())
-        .filter(|&i| runs[i].role == "sample" && runs[i].point % 5 == 2)
+        .filter(|&i| runs[i].role == "sample" && runs[i].point % 4 == 1)
         .collect();
     let scatter: Vec<usize> = (0..ds.runs.len())
         .filter(|&i| runs[i].role == "scatter")
         .collect();
-    assert_eq!(held.len(), (n_samples + 2) / 5);
-    assert!(held.len() >= 2, "at least two held-out points");
+    assert_eq!(held.len(), n_samples / 4);
+    assert!(held.len() >= 3, "at least three held-out points");
     assert!(scatter.len() >= 2);
     let mut train = ds.clone();
     train.runs = (0..ds.runs.len())
-        .filter(|i| !held.contains(i))
+        .filter(|&i| runs[i].role == "sample" && !held.contains(&i))
         .map(|i| ds.runs[i].clone())
         .collect();
 
-    let options = FitOptions {
-        ranks: vec![1, 2, 3, 4],
-        bases: vec![
-            BasisChoice::Legendre { degree: 1 },
-            BasisChoice::Legendre { degree: 2 },
-            BasisChoice::Gaussian { width_factor: 2.0 },
-        ],
-        folds: 4,
-        ..FitOptions::default()
-    };
     let t0 = std::time::Instant::now();
-    let (model, report) = fit_dataset_with_report(&train, &options).expect("the fit succeeds");
+    let (model, report) =
+        fit_dataset_with_report(&train, &FitOptions::default()).expect("the fit succeeds");
     eprintln!("fit: {:.2} s", t0.elapsed().as_secs_f64());
     for g in &report.groups {
         eprintln!(
@@ -238,9 +232,7 @@ fn surrogate_matches_the_full_solver_on_held_out_runs() {
         );
     }
 
-    // Seed-to-seed scatter of the solver at the centre: each seed against
-    // the mean of the seeds, by the same measure.
-    let failures = held_out_table(&ds, &model, &held, &scatter, "solver seeds");
+    let failures = held_out_table(&ds, &model, &held, &scatter, "packing spread");
     assert!(failures.is_empty(), "outputs off the limit: {failures:#?}");
 }
 
@@ -478,32 +470,48 @@ fn constraints_hold_on_a_fine_grid_and_outside_is_flagged() {
 
 #[test]
 fn a_sweep_is_deterministic_and_resumes() {
-    // Same plan and seed -> same samples; the plan's runs are the dataset's.
-    let plan = engine::Plan::load(&plan_path()).unwrap();
-    let a = plan.runs().unwrap();
-    let b = engine::Plan::load(&plan_path()).unwrap().runs().unwrap();
-    assert_eq!(a, b);
-    // The integer field is rounded, every value within its range.
-    for r in &a {
-        for ((p, x), int) in plan
-            .spec
-            .parameters
-            .iter()
-            .zip(&r.params)
-            .zip(&plan.integer)
-        {
-            assert!(*x >= p.min && *x <= p.max, "{} = {x}", p.name);
-            if *int {
-                assert_eq!(x.fract(), 0.0, "{} = {x}", p.name);
+    // Same plan and seed -> same samples, every value within its range, an
+    // integer field rounded (the shipped descent plan sweeps pellets per
+    // layer).
+    let reduced =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/sweeps/ebf-reduced.plan.toml");
+    let mut integers = 0;
+    for file in [plan_path(), reduced] {
+        let plan = engine::Plan::load(&file).unwrap();
+        let a = plan.runs().unwrap();
+        let b = engine::Plan::load(&file).unwrap().runs().unwrap();
+        assert_eq!(a, b);
+        for r in &a {
+            for ((p, x), int) in plan
+                .spec
+                .parameters
+                .iter()
+                .zip(&r.params)
+                .zip(&plan.integer)
+            {
+                assert!(*x >= p.min && *x <= p.max, "{} = {x}", p.name);
+                if *int {
+                    assert_eq!(x.fract(), 0.0, "{} = {x}", p.name);
+                    integers += 1;
+                }
             }
         }
     }
+    assert!(integers > 0, "an integer field was sampled");
     // Scene text of a run carries its values and seed.
+    let plan = engine::Plan::load(&plan_path()).unwrap();
+    let a = plan.runs().unwrap();
     let text = plan.scene_text(&a[3]).unwrap();
     let spec = hoogoven_fullsim::scene::parse_scene(&text, "run-0003").unwrap();
     assert_eq!(spec.scene.seed, a[3].seed);
-    assert_eq!(spec.sinks[0].rate, Some(a[3].params[0]));
-    assert_eq!(spec.sinks[1].rate, Some(a[3].params[0]));
+    let rate = |name: &str| spec.sinks.iter().find(|k| k.name == name).unwrap().rate;
+    assert_eq!(rate("raceway-left-after"), Some(a[3].params[0]));
+    assert_eq!(rate("raceway-right-after"), Some(a[3].params[1]));
+    assert_eq!(
+        rate("raceway-left"),
+        Some(0.001),
+        "the prelude's rate is kept"
+    );
 }
 
 #[test]
@@ -696,7 +704,7 @@ fn a_bad_plan_is_refused_naming_the_field() {
             "path = \"gas.temperature\"",
             "path = \"templates[name=pellet].diameter\"",
             "parameters[1].path",
-            "gas.*",
+            "gas.* (not gas.start)",
         ),
         (
             "transform = \"log\"",
@@ -710,6 +718,45 @@ fn a_bad_plan_is_refused_naming_the_field() {
         let e = engine::Plan::from_text(&blast, good.replacen(from, to, 1)).unwrap_err();
         assert!(
             e.contains(field) && e.contains(valid) && e.contains("ebf-blast.plan.toml"),
+            "{to}: the error names the file, {field} and {valid}: {e}"
+        );
+    }
+    // A warm start may sweep a sink's fields when the sink starts at or
+    // after it; not a sink acting before, nor its start or stop.
+    let good = std::fs::read_to_string(plan_path()).unwrap();
+    assert!(engine::Plan::from_text(&plan_path(), good.clone()).is_ok());
+    let left = "path = \"sinks[name=raceway-left-after].rate\"";
+    let cases = [
+        (
+            "warm_start = 8.0",
+            "warm_start = 9.0",
+            "sweep.warm_start",
+            "<= sinks[name=raceway-left-after].start = 8 s",
+        ),
+        (
+            left,
+            "path = \"sinks[name=raceway-left].rate\"",
+            "sweep.warm_start",
+            "<= sinks[name=raceway-left].start = 0 s",
+        ),
+        (
+            left,
+            "path = \"sinks[name=raceway-left-after].start\"",
+            "parameters[0].path",
+            "sinks.*.* (not start or stop)",
+        ),
+        (
+            left,
+            "path = \"interactions.2.static_friction\"",
+            "parameters[0].path",
+            "acts only from a start time",
+        ),
+    ];
+    for (from, to, field, valid) in cases {
+        assert!(good.contains(from), "{from}");
+        let e = engine::Plan::from_text(&plan_path(), good.replacen(from, to, 1)).unwrap_err();
+        assert!(
+            e.contains(field) && e.contains(valid) && e.contains("ebf-cold-ci.plan.toml"),
             "{to}: the error names the file, {field} and {valid}: {e}"
         );
     }
