@@ -39,9 +39,8 @@ pub struct FitArgs {
     #[arg(long, value_delimiter = ',', default_value = "1,2,3,4,5,6,7,8")]
     pub ranks: Vec<usize>,
     /// Total degrees of the Legendre polynomials to try, comma-separated (0..=6; empty for none).
-    /// Degree 0 is the constant: an output that does not depend on the parameters beyond its
-    /// noise. Of the configurations within one standard error of the least cross-validated
-    /// error, the one with the fewest coefficients is chosen.
+    /// Degree 0 is the constant, for an output that does not move with the parameters beyond
+    /// its noise.
     #[arg(long, value_delimiter = ',', default_value = "0,1,2,3,4")]
     pub degrees: Vec<String>,
     /// Widths of the Gaussian RBFs to try, relative to the centre spacing (empty for none).
@@ -59,8 +58,9 @@ pub struct FitArgs {
     /// Points of the dense constraint set in the parameter box.
     #[arg(long, default_value_t = 400)]
     pub dense_points: usize,
-    /// How to choose from the cross-validation: "one-se" (the simplest fit within one standard
-    /// error of the least CV error) or "least" (the least CV error), to compare.
+    /// How to choose from the cross-validation: "one-se" (of the configurations within one
+    /// standard error of the least CV error, the one with the fewest coefficients) or "least"
+    /// (the least CV error, a richer fit winning by 1 %), to compare.
     #[arg(long, default_value = "one-se", value_parser = ["one-se", "least"])]
     pub select: String,
     /// Fit without the physics constraints (ridge least squares only), to compare.

@@ -10,13 +10,13 @@
 //!   reported beside). A warm-started run is checked against the same
 //!   scene run from t = 0, to the bit.
 //! - Burden descent: `scenes/sweeps/ebf-cold-ci.plan.toml` (12 Sobol
-//!   points of raceway rate and ore per layer in the reduced EBF-like cold
-//!   slot, where all the burden leaves at the raceways at the set rate; 3
-//!   seeds at the centre: the solver's own seed-to-seed scatter, the floor
-//!   a surrogate can approach). A descent fit of the shipped model's
-//!   committed dataset (4 parameters) is checked for the constraints on a
-//!   fine grid over the whole box, not only at the training points, and
-//!   for a query outside the box being flagged with how far out.
+//!   points of the two raceways' rates in the reduced EBF-like cold slot,
+//!   where all the burden leaves at the raceways at the set rates, from one
+//!   bed: a warm start; 2 beds at the centre, whose spread is reported
+//!   beside). Fits of the committed cold and reduced-EBF datasets (2 and 4
+//!   parameters) are checked for the constraints on fine grids over the
+//!   whole box, not only at the training points, and for a query outside
+//!   the box being flagged with how far out.
 //!
 //! The sweep folder is kept in the target's temporary folder under the
 //! plan's hash, so a killed test continues its sweep where it stopped.
@@ -186,7 +186,7 @@ fn held_out_table(
 /// point from the second): the shaft descent and the hearth force within
 /// 5 % relative error, the descent profiles at two heights and the ore
 /// share by radius within 10 % normalised RMSE. Beside each, the spread of
-/// three beds of the same charge (seeds 1-3) at the box centre, by the same
+/// two beds of the same charge (seeds 1-2) at the box centre, by the same
 /// measure: what the answer owes to the random packing (reported).
 ///
 /// In `ebf-mini.toml` (pellets removed wherever they reach a drawn line,
@@ -212,7 +212,7 @@ fn surrogate_matches_the_full_solver_on_held_out_runs() {
     let scatter: Vec<usize> = (0..ds.runs.len())
         .filter(|&i| runs[i].role == "scatter")
         .collect();
-    assert_eq!(held.len(), n_samples / 4);
+    assert_eq!(held.len(), (n_samples + 2) / 4);
     assert!(held.len() >= 3, "at least three held-out points");
     assert!(scatter.len() >= 2);
     let mut train = ds.clone();
@@ -368,26 +368,17 @@ fn first_difference(a: &serde_json::Value, b: &serde_json::Value, at: &str) -> O
 /// dataset (`models/ebf-reduced.dataset.json`: 15 runs of the same 4
 /// parameters as the CI plan), fitted here with the CI options, so CI does
 /// not run a descent sweep for this check.
-#[test]
-fn constraints_hold_on_a_fine_grid_and_outside_is_flagged() {
-    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/ebf-reduced.dataset.json");
-    let text = std::fs::read_to_string(&file).expect("the committed descent dataset");
-    let ds =
-        Dataset::from_json_in(&text, "models/ebf-reduced.dataset.json").expect("a valid dataset");
-    let options = FitOptions {
-        ranks: vec![1, 2, 3, 4],
-        bases: vec![
-            BasisChoice::Legendre { degree: 1 },
-            BasisChoice::Legendre { degree: 2 },
-            BasisChoice::Gaussian { width_factor: 2.0 },
-        ],
-        folds: 4,
-        ..FitOptions::default()
-    };
-    let model = hoogoven_rom::fit::fit_dataset(&ds, &options).expect("the fit succeeds");
+/// Fits a committed dataset of `models/` with `options` and checks its
+/// constraints on a grid of `per_axis` points per parameter (both ends
+/// included): no violation above 1e-6 of the output's size (the QP holds
+/// them on a dense set of its own; this grid is another). Returns the
+/// dataset and the model.
+fn constraints_on_a_grid(file: &str, options: &FitOptions, per_axis: usize) -> (Dataset, Model) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(file);
+    let text = std::fs::read_to_string(&path).expect("the committed dataset");
+    let ds = Dataset::from_json_in(&text, file).expect("a valid dataset");
+    let model = hoogoven_rom::fit::fit_dataset(&ds, options).expect("the fit succeeds");
     let dim = ds.parameters.len();
-    // 6 points per axis including both ends: 6^4 = 1296 queries.
-    let per_axis: usize = 6;
     let total = per_axis.pow(dim as u32);
     let mut checked = 0;
     let mut worst = (0.0f64, String::new());
@@ -435,16 +426,33 @@ fn constraints_hold_on_a_fine_grid_and_outside_is_flagged() {
         }
     }
     println!(
-        "constraints: {checked} values at {total} grid points; worst violation {:.2e} of the output's size {}",
+        "{file}: constraints at {checked} values of {total} grid points; worst violation {:.2e} of the output's size {}",
         worst.0, worst.1
     );
-    // The QP enforces the constraints on a dense set; between its points a
-    // violation may not exceed 1e-6 of the output's size.
     assert!(
         worst.0 <= 1e-6,
-        "constraint violated on the grid: {:?}",
+        "{file}: constraint violated on the grid: {:?}",
         worst
     );
+    (ds, model)
+}
+
+#[test]
+fn constraints_hold_on_a_fine_grid_and_outside_is_flagged() {
+    // The cold descent model's dataset (2 parameters): a 41 x 41 grid.
+    constraints_on_a_grid("models/ebf-cold.dataset.json", &FitOptions::default(), 41);
+    // The reduced EBF dataset (4 parameters): 6^4 = 1296 points.
+    let options = FitOptions {
+        ranks: vec![1, 2, 3, 4],
+        bases: vec![
+            BasisChoice::Legendre { degree: 1 },
+            BasisChoice::Legendre { degree: 2 },
+            BasisChoice::Gaussian { width_factor: 2.0 },
+        ],
+        folds: 4,
+        ..FitOptions::default()
+    };
+    let (ds, model) = constraints_on_a_grid("models/ebf-reduced.dataset.json", &options, 6);
 
     // Outside the box: flagged, with the distance in box widths.
     let p0 = &ds.parameters[0];
