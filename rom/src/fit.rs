@@ -826,19 +826,23 @@ fn fit_group(
             continue;
         };
         for &r in &options.ranks {
-            let mut row_best: Option<(CvRow, f64)> = None;
+            let mut row_best: Option<(CvRow, usize)> = None;
             for (li, &ridge) in options.ridges.iter().enumerate() {
                 let sse: f64 = fold_sse.iter().map(|f| f[bi][li][r]).sum();
                 if !sse.is_finite() {
                     continue;
                 }
-                let mse = sse / (n * m) as f64;
                 let row = CvRow {
                     basis: choice,
                     rank: r,
                     ridge,
-                    cv_rmse: mse.sqrt(),
+                    cv_rmse: (sse / (n * m) as f64).sqrt(),
                 };
+                if row_best.is_none_or(|(b, _)| row.cv_rmse < b.cv_rmse) {
+                    row_best = Some((row, li));
+                }
+            }
+            if let Some((row, li)) = row_best {
                 // Standard error of the mean squared error over the folds.
                 let per_fold: Vec<f64> = fold_sse
                     .iter()
@@ -848,14 +852,8 @@ fn fit_group(
                 let kf = per_fold.len() as f64;
                 let mean = per_fold.iter().sum::<f64>() / kf;
                 let var = per_fold.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (kf - 1.0);
-                let se = (var / kf).sqrt();
-                if row_best.is_none_or(|(b, _)| row.cv_rmse < b.cv_rmse) {
-                    row_best = Some((row, se));
-                }
-            }
-            if let Some((row, se)) = row_best {
                 cv_table.push(row);
-                candidates.push((row, se, r * n_terms));
+                candidates.push((row, (var / kf).sqrt(), r * n_terms));
             }
         }
     }

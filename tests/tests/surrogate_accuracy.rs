@@ -362,12 +362,6 @@ fn first_difference(a: &serde_json::Value, b: &serde_json::Value, at: &str) -> O
     }
 }
 
-/// The constraints of a descent fit hold on a fine grid over the whole box,
-/// not only at the training points, and a query outside the box is flagged
-/// with how far out. The data are the shipped descent model's committed
-/// dataset (`models/ebf-reduced.dataset.json`: 15 runs of the same 4
-/// parameters as the CI plan), fitted here with the CI options, so CI does
-/// not run a descent sweep for this check.
 /// Fits a committed dataset of `models/` with `options` and checks its
 /// constraints on a grid of `per_axis` points per parameter (both ends
 /// included): no violation above 1e-6 of the output's size (the QP holds
@@ -437,6 +431,10 @@ fn constraints_on_a_grid(file: &str, options: &FitOptions, per_axis: usize) -> (
     (ds, model)
 }
 
+/// The constraints of the descent fits hold on fine grids over the whole
+/// box, not only at the training points, and a query outside the box is
+/// flagged with how far out. The data are the committed datasets of the
+/// shipped cold and reduced-EBF descent models.
 #[test]
 fn constraints_hold_on_a_fine_grid_and_outside_is_flagged() {
     // The cold descent model's dataset (2 parameters): a 41 x 41 grid.
