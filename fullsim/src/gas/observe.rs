@@ -5,7 +5,8 @@
 //! superficial velocity) and the derived figures: radial profiles of the
 //! vertical gas velocity at set heights and just above the burden, the
 //! share of the upward gas flow through the centre, the pressure drop from
-//! the inlets to the outlet, wall pressure taps by height, the mean gas
+//! the inlets to the outlet (static, and total: static plus the dynamic
+//! head, mass-flow weighted), wall pressure taps by height, the mean gas
 //! speed in the bed, and the mean porosity around each material's spheres.
 //! Must not: change the flow or the particles.
 //!
@@ -38,6 +39,14 @@ pub struct GasScalars {
     pub centre_share: f64,
     /// Mean gauge pressure at the inlets (the pressure drop to the outlet) [Pa].
     pub pressure_drop: f64,
+    /// Drop of the total pressure `p + rho u^2 / 2` (interstitial `u`, the
+    /// gas's mechanical energy per volume) from the inlets to the outlet,
+    /// each side weighted by its mass flow [Pa]. In a steady flow it is the
+    /// energy the drag and friction take from each cubic metre of gas, so
+    /// never negative; the static `pressure_drop` leaves out the jets'
+    /// dynamic head and goes negative behind fast inlets.
+    #[serde(default)]
+    pub total_pressure_drop: f64,
     /// Mean interstitial gas speed in bed cells [m/s].
     pub bed_gas_speed: f64,
     /// Mean superficial gas speed in bed cells [m/s].
@@ -57,6 +66,10 @@ pub struct GasObserver {
     pub sum_u: Vec<[f64; 3]>,
     pub sum_us: Vec<[f64; 3]>,
     pub sum_scalars: [f64; 5],
+    /// Sum of the total pressure drop (kept apart from `sum_scalars` so that
+    /// checkpoints written before it still load).
+    #[serde(default)]
+    pub sum_total_pressure_drop: f64,
     /// Samples in which the centre share was defined.
     pub share_samples: u64,
     /// Per material: sum of the porosity its spheres see, and their count.
@@ -182,6 +195,7 @@ impl GasObserver {
             }
         }
         let pressure_drop = if ww > 0.0 { pw / ww } else { f64::NAN };
+        let total_pressure_drop = Self::total_pressure_drop(sol);
         let lim = self.settings().bed_porosity;
         let (mut su, mut sus, mut n) = (0.0, 0.0, 0.0);
         for c in 0..g.cells() {
@@ -196,9 +210,55 @@ impl GasObserver {
         GasScalars {
             centre_share,
             pressure_drop,
+            total_pressure_drop,
             bed_gas_speed: if n > 0.0 { su / n } else { f64::NAN },
             bed_superficial_speed: if n > 0.0 { sus / n } else { f64::NAN },
             burden_top,
+        }
+    }
+
+    /// Mass-flow-weighted total pressure at the inlets (the pressure of the
+    /// cell behind each inlet face plus the face's dynamic head) minus that
+    /// at the outlet (zero gauge pressure plus the faces' dynamic head, net
+    /// of any backflow) [Pa]; NaN without inflow or outflow.
+    fn total_pressure_drop(sol: &GasSolver) -> f64 {
+        let g = &sol.grid;
+        let st = &sol.state;
+        let rho = sol.params.density;
+        let (mut m_in, mut e_in) = (0.0, 0.0);
+        for a in 0..3 {
+            let area = g.face_area(a);
+            for fi in 0..g.faces[a].len() {
+                if let FaceKind::Inlet(_) = g.faces[a].kind[fi] {
+                    let f = g.faces[a].position(fi);
+                    let (lo, up) = g.face_cells(a, f);
+                    let Some(c) = [up, lo].into_iter().flatten().find(|&c| g.fluid[c]) else {
+                        continue;
+                    };
+                    let u = st.u[a][fi];
+                    let m = rho * sol.face_porosity(a, f) * u.abs() * area;
+                    m_in += m;
+                    e_in += m * (st.p[c] + 0.5 * rho * u * u);
+                }
+            }
+        }
+        let (oa, upper) = g.outlet;
+        let sign = if upper { 1.0 } else { -1.0 };
+        let area = g.face_area(oa);
+        let (mut m_out, mut e_out) = (0.0, 0.0);
+        for fi in 0..g.faces[oa].len() {
+            if g.faces[oa].kind[fi] == FaceKind::Outlet {
+                let f = g.faces[oa].position(fi);
+                let u = st.u[oa][fi];
+                let m = rho * sol.face_porosity(oa, f) * u * sign * area;
+                m_out += m;
+                e_out += m * 0.5 * rho * u * u;
+            }
+        }
+        if m_in > 0.0 && m_out > 0.0 {
+            e_in / m_in - e_out / m_out
+        } else {
+            f64::NAN
         }
     }
 
@@ -229,6 +289,9 @@ impl GasObserver {
         if sc.centre_share.is_finite() {
             self.share_samples += 1;
         }
+        if sc.total_pressure_drop.is_finite() {
+            self.sum_total_pressure_drop += sc.total_pressure_drop;
+        }
         for (s, x) in self.sum_scalars.iter_mut().zip(v) {
             if x.is_finite() {
                 *s += x;
@@ -257,6 +320,11 @@ impl GasObserver {
                 f64::NAN
             },
             pressure_drop: m(1),
+            total_pressure_drop: if self.samples > 0 {
+                self.sum_total_pressure_drop / n
+            } else {
+                f64::NAN
+            },
             bed_gas_speed: m(2),
             bed_superficial_speed: m(3),
             burden_top: m(4),
@@ -269,6 +337,30 @@ impl GasObserver {
             .iter()
             .map(|&(s, n)| if n > 0.0 { s / n } else { f64::NAN })
             .collect()
+    }
+
+    /// Share of the time-averaged upward superficial gas flow in cell row
+    /// `k` that passes within the centre radius [-] (NaN when nothing flows
+    /// up there). Unlike the above-burden `centre_share`, which averages
+    /// each gas step's share, this is the share of the averaged flow.
+    pub fn row_centre_share(&self, g: &GasGrid, k: usize) -> f64 {
+        let n = self.samples.max(1) as f64;
+        let rc = self.centre_radius(g);
+        let (mut all, mut centre) = (0.0, 0.0);
+        for j in 0..g.n[1] {
+            for i in 0..g.n[0] {
+                let c = g.cell([i, j, k]);
+                let w = self.sum_us[c][2] / n;
+                if !g.fluid[c] || w <= 0.0 {
+                    continue;
+                }
+                all += w;
+                if self.radius_of(g.cell_centre(c)) < rc {
+                    centre += w;
+                }
+            }
+        }
+        if all > 0.0 { centre / all } else { f64::NAN }
     }
 
     /// Averaged cell field `f` (y-averaged onto the x-z plane, NaN where
@@ -317,6 +409,7 @@ impl GasObserver {
                 "z_m": g.min[2] + (k as f64 + 0.5) * g.h[2],
                 "superficial_vertical_m_per_s": take(&ws_plane),
                 "interstitial_vertical_m_per_s": take(&w_plane),
+                "centre_share": if have { num(self.row_centre_share(g, k)) } else { Value::Null },
             })
         };
         let heights: Vec<Value> = self
@@ -358,6 +451,7 @@ impl GasObserver {
             "centre_radius_m": self.centre_radius(g),
             "centre_share": if have { num(sc.centre_share) } else { Value::Null },
             "pressure_drop_pa": if have { num(sc.pressure_drop) } else { Value::Null },
+            "total_pressure_drop_pa": if have { num(sc.total_pressure_drop) } else { Value::Null },
             "bed_mean_gas_speed_m_per_s": if have { num(sc.bed_gas_speed) } else { Value::Null },
             "bed_mean_superficial_speed_m_per_s": if have { num(sc.bed_superficial_speed) } else { Value::Null },
             "burden_top_m": if have { num(sc.burden_top) } else { Value::Null },
