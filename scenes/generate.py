@@ -507,7 +507,7 @@ restitution {e}, static friction 0.4 (p-p) and {mu_w} (p-w), rolling friction {m
         blocks.append("[[charging.layers]]\ntemplate = \"clump\"\nzones = [%s]\n" % fmt({"r_min": 0.0, "r_max": half - 0.6 * d * 1.6, "count": clump_n}))
     blocks.append("[[charging.layers]]\ntemplate = \"particle\"\nzones = [%s]\n" % fmt({"r_min": 0.0, "r_max": half - 0.6 * d, "count": layer_n}))
     blocks.append(table("observe", {"radial": "abs_x", "r_max": half + (0.19 - half if variant == 'ia' else 0.0), "z_min": 0.2, "z_max": height, "nr": 6, "nz": 20,
-                                    "profile_heights": [0.4, 0.6], "band": 0.05, "shaft": [0.5, 0.75], "average_from": 2.0 if reduced else 10.0, "every": 0.02}))
+                                    "profile_heights": [0.4, 0.6], "band": 0.05, "shaft": [0.5, 0.75], "average_from": 2.0, "every": 0.02}))
     blocks.append(table("output", {"series_every": 0.1, "particles_every": 1.0 if reduced else 2.0, "checkpoint_every": 20000}))
     write(("reduced/" if reduced else "") + name + ".toml", header, blocks)
 

@@ -1,7 +1,8 @@
 //! Every scene shipped in `scenes/` (the study's cases at their sizes, the
 //! reduced cases, the sweep bases, the benchmark and study scenes) parses,
 //! builds and takes its first steps: no error, no anomaly, every sphere at
-//! a finite position and slower than 100 m/s. This is not a run to the end (the
+//! a finite position and slower than 100 m/s, and no averaging window that
+//! opens only after the run's end. This is not a run to the end (the
 //! full-size cases take hours to days); it is that each file is a scene
 //! `hoogoven run` accepts and starts. The reduced cases run to their end
 //! in the other test files.
@@ -41,6 +42,11 @@ fn start(path: &Path) -> Result<String, String> {
     let spec = parse_scene(&text, &name).map_err(|e| e.to_string())?;
     let mut b =
         build_scene(spec, &name, path.parent().unwrap(), Some(1)).map_err(|e| e.to_string())?;
+    // A time average that starts at or after the end would leave the
+    // run's averaged observables empty.
+    if let Some(w) = b.derived.warnings.iter().find(|w| w.contains("average_from")) {
+        return Err(format!("{name}: {w}"));
+    }
     let steps = STEPS.min(b.steps);
     b.sim
         .run_steps(steps)
@@ -87,4 +93,29 @@ fn every_shipped_scene_builds_and_starts() {
         eprintln!("{r}");
     }
     assert!(failed.is_empty(), "{failed:#?}");
+}
+
+/// A scene whose averaging starts after its end gets a warning naming the
+/// field, its value and the end (the full-size lab cases had one: 10 s
+/// against an end of 4-4.5 s, found by running them).
+#[test]
+fn an_average_starting_after_the_end_is_warned_about() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/reduced/case-ia.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(text.contains("\naverage_from = 2\n"));
+    let text = text.replace("\naverage_from = 2\n", "\naverage_from = 20\n");
+    let spec = parse_scene(&text, "late.toml").unwrap();
+    let b = build_scene(spec, "late.toml", path.parent().unwrap(), Some(1)).unwrap();
+    let w: Vec<&String> = b
+        .derived
+        .warnings
+        .iter()
+        .filter(|w| w.contains("average_from"))
+        .collect();
+    assert_eq!(w.len(), 1, "{:?}", b.derived.warnings);
+    assert!(
+        w[0].contains("observe.average_from = 20 s") && w[0].contains("12"),
+        "{}",
+        w[0]
+    );
 }

@@ -1161,6 +1161,31 @@ fn derive_numerics(
             ));
         }
     };
+    // An average that starts at or after the end leaves every time-averaged
+    // observable empty: worth saying before hours of running.
+    let late_average = |field: &str, from: f64, what: &str| {
+        format!(
+            "{field} = {from} s is at or after the run's end ({end_time:.6} s): {what} will stay empty; average from a time before the end"
+        )
+    };
+    if let Some(o) = &spec.observe
+        && o.average_from >= end_time
+    {
+        warnings.push(late_average(
+            "observe.average_from",
+            o.average_from,
+            "the time-averaged observables (descent profiles, deadman, layers' ore share, forces)",
+        ));
+    }
+    if let Some(g) = &spec.gas
+        && g.observe.average_from >= end_time
+    {
+        warnings.push(late_average(
+            "gas.observe.average_from",
+            g.observe.average_from,
+            "the time-averaged gas observables (profiles, centre share, pressure drops)",
+        ));
+    }
     if !(spec.output.series_every.is_finite() && spec.output.series_every >= 0.0) {
         return Err(ctx.err(
             "output.series_every",
