@@ -4,6 +4,7 @@ use hoogoven_fullsim::io::SceneInfo;
 use hoogoven_fullsim::run::{Progress, RunOptions, run_scene};
 use hoogoven_fullsim::scene::{build_scene, parse_scene, scene_hash};
 use indicatif::{ProgressBar, ProgressStyle};
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 /// The default scene, embedded so `hoogoven run` works without any file: the
@@ -82,12 +83,27 @@ pub fn run(
         resume,
         also_accept: None,
     };
+    // Without a terminal (a batch job, `nohup`, a log file) the bar is not
+    // drawn; a plain line every minute says where the run is instead.
+    let log_lines = !quiet && !std::io::stderr().is_terminal();
+    let started = std::time::Instant::now();
+    let mut last_line = started;
+    let first_step = std::cell::Cell::new(None::<u64>);
     let mut on_progress = |p: &Progress| {
         bar.set_position(p.step);
         bar.set_message(format!(
             "{:.4} / {:.4} s, {} particles",
             p.time, p.end_time, p.particles
         ));
+        if log_lines {
+            let first = *first_step.get().get_or_insert(p.step);
+            first_step.set(Some(first));
+            let now = std::time::Instant::now();
+            if now.duration_since(last_line).as_secs() >= 60 || p.step == p.steps {
+                last_line = now;
+                eprintln!("{}", progress_line(p, first, now.duration_since(started).as_secs_f64()));
+            }
+        }
     };
     let report = run_scene(built, &info, &opts, &mut on_progress).map_err(|e| e.to_string())?;
     bar.finish_and_clear();
@@ -148,4 +164,65 @@ pub fn run(
         report.out.display()
     );
     Ok(())
+}
+
+/// One line of progress for logs: simulated time, share done, particles,
+/// wall time so far and the estimate of what is left (from the pace since
+/// this process started at step `first`, so a resumed run is not credited
+/// with the steps it loaded).
+fn progress_line(p: &Progress, first: u64, elapsed_s: f64) -> String {
+    let done = p.step.saturating_sub(first);
+    let left = p.steps.saturating_sub(p.step);
+    let eta = if left == 0 {
+        "done".to_string()
+    } else if done > 0 {
+        format!("about {} left", minutes(elapsed_s * left as f64 / done as f64))
+    } else {
+        "time left not known yet".to_string()
+    };
+    format!(
+        "t = {:.4} / {:.4} s ({:.0} %), {} particles, {} elapsed, {eta}",
+        p.time,
+        p.end_time,
+        100.0 * p.step as f64 / p.steps.max(1) as f64,
+        p.particles,
+        minutes(elapsed_s)
+    )
+}
+
+/// A duration as "42 s", "12 min" or "3.4 h".
+fn minutes(s: f64) -> String {
+    if s < 90.0 {
+        format!("{s:.0} s")
+    } else if s < 5400.0 {
+        format!("{:.0} min", s / 60.0)
+    } else {
+        format!("{:.1} h", s / 3600.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_progress_line_estimates_from_this_process_pace() {
+        let p = Progress {
+            step: 600,
+            steps: 1000,
+            time: 0.6,
+            end_time: 1.0,
+            particles: 42,
+        };
+        // Resumed at step 400: 200 steps in 80 s, 400 to go (160 s).
+        let line = progress_line(&p, 400, 80.0);
+        assert_eq!(
+            line,
+            "t = 0.6000 / 1.0000 s (60 %), 42 particles, 80 s elapsed, about 3 min left"
+        );
+        assert!(progress_line(&p, 600, 5.0).contains("not known yet"));
+        let end = Progress { step: 1000, ..p };
+        assert!(progress_line(&end, 0, 50.0).ends_with("50 s elapsed, done"));
+        assert_eq!(minutes(7200.0), "2.0 h");
+    }
 }
