@@ -668,6 +668,22 @@ fn resumes_and_threads_to_the_same_bits(scene: &str, turbulent: bool) {
     assert_eq!(bits(&a.sim), bits(&c.sim), "two threads differ");
 }
 
+/// Iterates the gas and k-epsilon to a steady state (mass residual and the
+/// relative change of the summed k both below 1e-7, at most 20 000
+/// iterations): the iterations taken and the last mass residual.
+fn converge_steady(s: &mut GasSolver, turb: &mut KEpsilon) -> (usize, f64) {
+    let (mut iterations, mut residual, mut k_change) = (0, 1.0, 1.0);
+    while iterations < 20_000 && (residual > 1e-7 || k_change > 1e-7) {
+        residual = s.outer_iteration(f64::INFINITY);
+        let k0: f64 = turb.k.iter().sum();
+        turb.update(s, f64::INFINITY);
+        let k1: f64 = turb.k.iter().sum();
+        k_change = (k1 - k0).abs() / k1.max(1e-300);
+        iterations += 1;
+    }
+    (iterations, residual)
+}
+
 /// The standard k-epsilon model of the gas effect:
 /// fully developed turbulent flow in a plane channel against Dean's
 /// correlations (R. B. Dean, J. Fluids Eng. 100 (1978) 215), which fit the
@@ -693,15 +709,7 @@ fn k_epsilon_channel_matches_dean() {
         },
         u,
     );
-    let (mut iterations, mut residual, mut k_change) = (0, 1.0, 1.0);
-    while iterations < 20_000 && (residual > 1e-7 || k_change > 1e-7) {
-        residual = s.outer_iteration(f64::INFINITY);
-        let k0: f64 = turb.k.iter().sum();
-        turb.update(&mut s, f64::INFINITY);
-        let k1: f64 = turb.k.iter().sum();
-        k_change = (k1 - k0).abs() / k1.max(1e-300);
-        iterations += 1;
-    }
+    let (iterations, residual) = converge_steady(&mut s, &mut turb);
     assert!(
         residual < 1e-6,
         "not converged: mass residual {residual:e} after {iterations} iterations"
@@ -848,15 +856,7 @@ fn total_pressure_of_a_sudden_expansion_drops_by_borda_carnot() {
         },
         u1,
     );
-    let (mut iterations, mut residual, mut k_change) = (0, 1.0, 1.0);
-    while iterations < 20_000 && (residual > 1e-7 || k_change > 1e-7) {
-        residual = s.outer_iteration(f64::INFINITY);
-        let k0: f64 = turb.k.iter().sum();
-        turb.update(&mut s, f64::INFINITY);
-        let k1: f64 = turb.k.iter().sum();
-        k_change = (k1 - k0).abs() / k1.max(1e-300);
-        iterations += 1;
-    }
+    let (iterations, residual) = converge_steady(&mut s, &mut turb);
     assert!(
         residual < 1e-6 && s.finite(),
         "not converged: mass residual {residual:e} after {iterations} iterations"
