@@ -515,18 +515,6 @@ impl ObserveEffect {
             .collect()
     }
 
-    /// Grid geometry: (nr, nz, r_min, r_max, z_min, z_max).
-    pub fn grid(&self) -> (usize, usize, f64, f64, f64, f64) {
-        (
-            self.s.nr,
-            self.s.nz,
-            self.s.r_min,
-            self.s.r_max,
-            self.s.z_min,
-            self.s.z_max,
-        )
-    }
-
     /// Mean |omega| of particles of each material [rad/s].
     pub fn mean_spin(&self) -> Vec<f64> {
         self.spin
