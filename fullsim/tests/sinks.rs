@@ -125,3 +125,64 @@ fn a_stop_before_the_start_is_refused_naming_the_field() {
     assert!(err.contains("stop"), "{err}");
     assert!(err.contains("0.2") && err.contains("0.5"), "{err}");
 }
+
+/// Shaft descent on each side of x = 0 and the band's mean [m/s], for a
+/// bed 0.2 m wide, about 0.35 m deep (2 000 spheres), settled for 0.5 s,
+/// then drawn until 1.5 s by a sink under the half `x_min..x_max`; the
+/// band is the row just above the sink.
+fn one_sided_draw(x_min: f64, x_max: f64) -> ([f64; 2], f64) {
+    let v = PI / 6.0 * D * D * D;
+    let sinks = format!(
+        "[[sinks]]\nname = \"one-side\"\nkind = \"box\"\nmin = [{x_min}, -0.1, 0.0]\nmax = [{x_max}, 0.1, 0.1]\nrate = {:e}\nreason = \"raceway\"\nstart = 0.5\n\
+         [observe]\nradial = \"abs_x\"\nr_max = 0.1\nz_min = 0.0\nz_max = 0.5\nnr = 2\nnz = 5\nshaft = [0.1, 0.2]\naverage_from = 0.6\nevery = 0.01\n",
+        100.0 * v
+    );
+    let text = scene(&sinks)
+        .replace("end_time = 1.0", "end_time = 1.5")
+        .replace("count = 400", "count = 2000")
+        .replace("max = [0.1, 0.1, 0.5]", "max = [0.1, 0.1, 0.95]");
+    let spec = parse_scene(&text, "one-side.toml").unwrap();
+    let mut b = build_scene(spec, "one-side.toml", Path::new("."), Some(1)).unwrap();
+    let steps = b.steps;
+    b.sim.run_steps(steps).unwrap();
+    let o = b
+        .sim
+        .effects()
+        .iter()
+        .find(|e| e.name() == "observe")
+        .unwrap()
+        .report();
+    let side = |k: usize| o["shaft_mean_descent_by_side_m_per_s"][k].as_f64().unwrap();
+    ([side(0), side(1)], o["shaft_mean_descent_m_per_s"].as_f64().unwrap())
+}
+
+/// A sink under one half of the bed draws that half down faster, and the
+/// sides swap when the sink does (`shaft_mean_descent_by_side_m_per_s`,
+/// which the radial bins, folded about the axis, cannot show); the band's
+/// mean lies between its sides. How much faster is the kinematic model's
+/// spreading (Nedderman & Tuzun 1979: a draw widens upwards with a
+/// variance of 2 B z, B of one to a few diameters), which in a bed 0.2 m
+/// wide reaches across most of the width within 0.1-0.2 m, so the margin
+/// asked is only 10 %. Measured: 2.0 times in the row just above the sink,
+/// both ways; 1.2 times 0.1 m higher.
+#[test]
+fn a_sink_under_one_half_draws_that_side_down_faster() {
+    let (left_sink, mean_l) = one_sided_draw(-0.1, 0.0);
+    let (right_sink, mean_r) = one_sided_draw(0.0, 0.1);
+    eprintln!(
+        "one-sided draw: sink left: descent left {:.4}, right {:.4}, mean {mean_l:.4} m/s; sink right: left {:.4}, right {:.4}, mean {mean_r:.4} m/s",
+        left_sink[0], left_sink[1], right_sink[0], right_sink[1]
+    );
+    assert!(
+        left_sink[0] > 1.1 * left_sink[1] && left_sink[1] > 0.0,
+        "sink on the left: sides {left_sink:?} m/s"
+    );
+    assert!(
+        right_sink[1] > 1.1 * right_sink[0] && right_sink[0] > 0.0,
+        "sink on the right: sides {right_sink:?} m/s"
+    );
+    for (sides, mean) in [(left_sink, mean_l), (right_sink, mean_r)] {
+        let (lo, hi) = (sides[0].min(sides[1]), sides[0].max(sides[1]));
+        assert!(mean > lo && mean < hi, "mean {mean} outside its sides {sides:?}");
+    }
+}

@@ -172,6 +172,10 @@ pub struct ObserveEffect {
     cell_age: Vec<f64>,
     cell_n: Vec<f64>,
     cell_ore: Vec<f64>,
+    /// Shaft band, each side of the plane x = 0 (x < 0, x >= 0): sum of
+    /// descent speed and count, so that a slot's left and right halves can
+    /// be told apart where the radial bins fold them together.
+    shaft_side: [(f64, f64); 2],
     /// Per material: sum of |omega| and count.
     spin: Vec<(f64, f64)>,
     /// Entry time of every owned sphere [s] (kept aligned with the set).
@@ -205,6 +209,7 @@ impl ObserveEffect {
             s,
             samples: 0,
             cell_vz: vec![0.0; n],
+            shaft_side: [(0.0, 0.0); 2],
             cell_age: vec![0.0; n],
             cell_n: vec![0.0; n],
             cell_ore: vec![0.0; n],
@@ -424,6 +429,20 @@ impl ObserveEffect {
         let dr = self.dr();
         let dz = (self.s.z_max - self.s.z_min) / self.s.nz as f64;
         dr * dz
+    }
+
+    /// Whether cell `c`'s row lies in the shaft band (by its centre height).
+    fn in_shaft(&self, c: usize) -> bool {
+        let iz = c / self.s.nr;
+        let zc = self.s.z_min + (iz as f64 + 0.5) * (self.s.z_max - self.s.z_min) / self.s.nz as f64;
+        zc >= self.s.shaft.0 && zc <= self.s.shaft.1
+    }
+
+    /// Mean descent speed in the shaft band on each side of the plane
+    /// x = 0: `[x < 0, x >= 0]` [m/s], NaN for a side never occupied.
+    pub fn shaft_descent_by_side(&self) -> [f64; 2] {
+        self.shaft_side
+            .map(|(v, n)| if n > 0.0 { v / n } else { f64::NAN })
     }
 
     /// Mean descent speed in the shaft band [m/s].
@@ -656,6 +675,11 @@ impl Effect for ObserveEffect {
             self.spin[m].0 += omega.norm();
             self.spin[m].1 += 1.0;
             if let Some(c) = self.cell(&pos) {
+                if self.in_shaft(c) {
+                    let side = &mut self.shaft_side[usize::from(pos.x >= 0.0)];
+                    side.0 -= vel.z;
+                    side.1 += 1.0;
+                }
                 self.cell_vz[c] -= vel.z;
                 self.cell_age[c] += t - entry;
                 self.cell_n[c] += 1.0;
@@ -736,6 +760,7 @@ impl Effect for ObserveEffect {
             "radius_bins_m": radii,
             "descent_profiles": profiles,
             "shaft_mean_descent_m_per_s": if self.shaft_descent().is_finite() { serde_json::json!(self.shaft_descent()) } else { serde_json::Value::Null },
+            "shaft_mean_descent_by_side_m_per_s": nan_to_null(&self.shaft_descent_by_side()),
             "deadman_fraction": self.s.deadman_fraction,
             "deadman_area_m2": area,
             "deadman_volume_m3": if self.s.depth > 0.0 { serde_json::json!(area * self.s.depth) } else { serde_json::Value::Null },
@@ -756,7 +781,7 @@ impl Effect for ObserveEffect {
     fn save(&self) -> serde_json::Value {
         serde_json::json!({
             "samples": self.samples, "vz": self.cell_vz, "age": self.cell_age, "n": self.cell_n,
-            "ore": self.cell_ore, "spin": self.spin, "entry": self.entry, "now": self.now,
+            "ore": self.cell_ore, "shaft_side": self.shaft_side, "spin": self.spin, "entry": self.entry, "now": self.now,
             "force_hist": self.force_hist,
             "force": [self.force_sum, self.force_sq, self.force_n, self.force_max],
             "hearth": [self.hearth_sum, self.hearth_n],
@@ -772,6 +797,11 @@ impl Effect for ObserveEffect {
         self.cell_age = serde_json::from_value(get("age")?).map_err(e)?;
         self.cell_n = serde_json::from_value(get("n")?).map_err(e)?;
         self.cell_ore = serde_json::from_value(get("ore")?).map_err(e)?;
+        // Absent in checkpoints written before it: those sides start empty.
+        self.shaft_side = match s.get("shaft_side") {
+            Some(v) => serde_json::from_value(v.clone()).map_err(e)?,
+            None => [(0.0, 0.0); 2],
+        };
         self.spin = serde_json::from_value(get("spin")?).map_err(e)?;
         self.entry = serde_json::from_value(get("entry")?).map_err(e)?;
         self.now = serde_json::from_value(get("now")?).map_err(e)?;
