@@ -88,7 +88,7 @@ pub fn run(
     let log_lines = !quiet && !std::io::stderr().is_terminal();
     let started = std::time::Instant::now();
     let mut last_line = started;
-    let first_step = std::cell::Cell::new(None::<u64>);
+    let mut first_step: Option<u64> = None;
     let mut on_progress = |p: &Progress| {
         bar.set_position(p.step);
         bar.set_message(format!(
@@ -96,12 +96,14 @@ pub fn run(
             p.time, p.end_time, p.particles
         ));
         if log_lines {
-            let first = *first_step.get().get_or_insert(p.step);
-            first_step.set(Some(first));
+            let first = *first_step.get_or_insert(p.step);
             let now = std::time::Instant::now();
             if now.duration_since(last_line).as_secs() >= 60 || p.step == p.steps {
                 last_line = now;
-                eprintln!("{}", progress_line(p, first, now.duration_since(started).as_secs_f64()));
+                eprintln!(
+                    "{}",
+                    progress_line(p, first, now.duration_since(started).as_secs_f64())
+                );
             }
         }
     };
@@ -176,7 +178,10 @@ fn progress_line(p: &Progress, first: u64, elapsed_s: f64) -> String {
     let eta = if left == 0 {
         "done".to_string()
     } else if done > 0 {
-        format!("about {} left", minutes(elapsed_s * left as f64 / done as f64))
+        format!(
+            "about {} left",
+            minutes(elapsed_s * left as f64 / done as f64)
+        )
     } else {
         "time left not known yet".to_string()
     };

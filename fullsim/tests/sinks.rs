@@ -153,7 +153,10 @@ fn one_sided_draw(x_min: f64, x_max: f64) -> ([f64; 2], f64) {
         .unwrap()
         .report();
     let side = |k: usize| o["shaft_mean_descent_by_side_m_per_s"][k].as_f64().unwrap();
-    ([side(0), side(1)], o["shaft_mean_descent_m_per_s"].as_f64().unwrap())
+    (
+        [side(0), side(1)],
+        o["shaft_mean_descent_m_per_s"].as_f64().unwrap(),
+    )
 }
 
 /// A sink under one half of the bed draws that half down faster, and the
@@ -183,6 +186,9 @@ fn a_sink_under_one_half_draws_that_side_down_faster() {
     );
     for (sides, mean) in [(left_sink, mean_l), (right_sink, mean_r)] {
         let (lo, hi) = (sides[0].min(sides[1]), sides[0].max(sides[1]));
-        assert!(mean > lo && mean < hi, "mean {mean} outside its sides {sides:?}");
+        assert!(
+            mean > lo && mean < hi,
+            "mean {mean} outside its sides {sides:?}"
+        );
     }
 }

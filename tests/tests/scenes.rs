@@ -44,7 +44,12 @@ fn start(path: &Path) -> Result<String, String> {
         build_scene(spec, &name, path.parent().unwrap(), Some(1)).map_err(|e| e.to_string())?;
     // A time average that starts at or after the end would leave the
     // run's averaged observables empty.
-    if let Some(w) = b.derived.warnings.iter().find(|w| w.contains("average_from")) {
+    if let Some(w) = b
+        .derived
+        .warnings
+        .iter()
+        .find(|w| w.contains("average_from"))
+    {
         return Err(format!("{name}: {w}"));
     }
     let steps = STEPS.min(b.steps);

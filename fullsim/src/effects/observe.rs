@@ -434,7 +434,8 @@ impl ObserveEffect {
     /// Whether cell `c`'s row lies in the shaft band (by its centre height).
     fn in_shaft(&self, c: usize) -> bool {
         let iz = c / self.s.nr;
-        let zc = self.s.z_min + (iz as f64 + 0.5) * (self.s.z_max - self.s.z_min) / self.s.nz as f64;
+        let zc =
+            self.s.z_min + (iz as f64 + 0.5) * (self.s.z_max - self.s.z_min) / self.s.nz as f64;
         zc >= self.s.shaft.0 && zc <= self.s.shaft.1
     }
 
