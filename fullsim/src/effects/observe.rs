@@ -450,9 +450,7 @@ impl ObserveEffect {
     pub fn shaft_descent(&self) -> f64 {
         let (mut v, mut n) = (0.0, 0.0);
         for iz in 0..self.s.nz {
-            let zc =
-                self.s.z_min + (iz as f64 + 0.5) * (self.s.z_max - self.s.z_min) / self.s.nz as f64;
-            if zc < self.s.shaft.0 || zc > self.s.shaft.1 {
+            if !self.in_shaft(iz * self.s.nr) {
                 continue;
             }
             for ir in 0..self.s.nr {
