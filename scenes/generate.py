@@ -396,6 +396,10 @@ def case1(variant, reduced):
     clump_n = int(round(150 / (k ** 2)))
     name = f"case-{variant}"
     top_fill = height - 0.1 - (0.125 if variant == "ia" else 0.0)
+    # Case Ia charges "each time the bed surface reaches the end of the
+    # vertical throat": its lower end, 0.80 m, so the bed's top always stands
+    # in the throat. Case Ib: 0.1 m under the top.
+    stock_line = 0.80 if variant == "ia" else top_fill
     # Case Ib: the study stopped when 1230 spheres (or their volume) had
     # left, 7 % of the bed; the outlets here draw that volume (scaled) over
     # 2.5 s.
@@ -408,7 +412,8 @@ def case1(variant, reduced):
         rate *= 4.0
     if variant == "ia":
         outlets = "A vertical throat, a sloping shaft (profile chosen: belly half-width 0.19 m); outlets: two gaps in the bottom next to the side walls,\nopen from the start (the study opened them after the fill; a gap cannot be closed here)."
-        charge = f"Initial packing {count} particles, layers of {layer_n} charged when the surface reaches the throat."
+        charge = (f"Initial packing {6 * int(0.42 * count / 6)} particles (the study: {count0}{', scaled ' + str(count) if reduced else ''}; charged layers top it up), layers of {layer_n}\n"
+                  f"charged when the surface falls below {fmt(stock_line)} m, the lower end of the vertical throat.")
     else:
         end_time = 5.0 if reduced else 4.0
         drawn = 2.0 * rate * (end_time - 1.5)
@@ -500,7 +505,7 @@ restitution {e}, static friction 0.4 (p-p) and {mu_w} (p-w), rolling friction {m
         blocks.append(table("insert", {"template": "particle", "method": "lattice", "count": int(fill * count / n_layers),
                                        "min": [-0.19 if variant == "ia" else -half, 0.0, stretch * z0 + 0.6 * d],
                                        "max": [0.19 if variant == "ia" else half, depth, stretch * z1], "tag": j}, True))
-    level = top_fill
+    level = stock_line
     blocks.append(table("charging", {"stock_level": level, "release_z": level + 0.05, "velocity": [0.0, 0.0, -0.3],
                                      "y": [0.0, depth], "probe": [0.0, 0.1], "first_tag": n_layers}))
     if clumps:

@@ -58,11 +58,32 @@ fn blast_sweep() -> &'static (engine::Plan, Dataset, PathBuf) {
     })
 }
 
+/// The test binary's size and modification time, in hex: changes with
+/// every rebuild.
+fn build_stamp() -> String {
+    let meta = std::env::current_exe().and_then(std::fs::metadata);
+    let (len, nanos) = meta.map_or((0, 0), |m| {
+        let t = m
+            .modified()
+            .ok()
+            .and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok())
+            .map_or(0, |d| d.as_nanos());
+        (m.len(), t)
+    });
+    format!("{len:x}{nanos:x}")
+}
+
 fn run_sweep(plan_file: &Path, tag: &str) -> (engine::Plan, Dataset, PathBuf) {
     let plan = engine::Plan::load(plan_file).expect("the plan loads");
     let runs = plan.runs().unwrap();
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join(format!("sweep-{tag}-{}", engine::runs_hash(&plan, &runs)));
+    // Keyed by the runs and by this build: a rebuilt test binary (new code)
+    // runs the sweep afresh instead of reading summaries an older build
+    // wrote. Locally an unchanged build reuses them; CI starts clean.
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!(
+        "sweep-{tag}-{}-{}",
+        engine::runs_hash(&plan, &runs),
+        build_stamp()
+    ));
     let t0 = std::time::Instant::now();
     let events = |e: engine::Event| match e {
         engine::Event::Finished { id, wall_s, .. } => eprintln!("  {id}: {wall_s:.1} s"),
