@@ -72,6 +72,12 @@ pub struct GasObserver {
     pub sum_total_pressure_drop: f64,
     /// Samples in which the centre share was defined.
     pub share_samples: u64,
+    /// Samples in which each of the other scalars was defined: pressure
+    /// drop, bed gas speed, bed superficial speed, burden top, total
+    /// pressure drop. `None` in a checkpoint written before these were
+    /// counted: those counted every sample (see [`Self::defined_counts`]).
+    #[serde(default)]
+    pub defined: Option<[u64; 5]>,
     /// Per material: sum of the porosity its spheres see, and their count.
     pub sum_eps_material: Vec<(f64, f64)>,
     pub last: GasScalars,
@@ -267,6 +273,7 @@ impl GasObserver {
     pub fn sample(&mut self, sol: &GasSolver, eps_by_material: &[(f64, f64)]) {
         let sc = self.scalars(sol);
         self.last = sc;
+        self.add_scalars(&sc);
         let g = &sol.grid;
         self.samples += 1;
         for c in 0..g.cells() {
@@ -279,6 +286,18 @@ impl GasObserver {
                 self.sum_us[c][a] += e * u[a];
             }
         }
+        for (s, e) in self.sum_eps_material.iter_mut().zip(eps_by_material) {
+            s.0 += e.0;
+            s.1 += e.1;
+        }
+    }
+
+    /// Adds one sample's scalars to their sums (before `samples` counts the
+    /// sample). A scalar that is undefined in this sample (NaN: no inflow,
+    /// no bed yet) is left out of its sum and of its count, so its mean is
+    /// over the samples that define it.
+    fn add_scalars(&mut self, sc: &GasScalars) {
+        let mut counts = self.defined_counts();
         let v = [
             sc.centre_share,
             sc.pressure_drop,
@@ -291,43 +310,38 @@ impl GasObserver {
         }
         if sc.total_pressure_drop.is_finite() {
             self.sum_total_pressure_drop += sc.total_pressure_drop;
+            counts[4] += 1;
         }
-        for (s, x) in self.sum_scalars.iter_mut().zip(v) {
+        for (k, (s, x)) in self.sum_scalars.iter_mut().zip(v).enumerate() {
             if x.is_finite() {
                 *s += x;
+                if k > 0 {
+                    counts[k - 1] += 1;
+                }
             }
         }
-        for (s, e) in self.sum_eps_material.iter_mut().zip(eps_by_material) {
-            s.0 += e.0;
-            s.1 += e.1;
-        }
+        self.defined = Some(counts);
     }
 
-    /// Averaged scalars (NaN before any sample).
+    /// Samples that defined the pressure drop, bed gas speed, bed
+    /// superficial speed, burden top and total pressure drop. The sums of a
+    /// checkpoint from before these were counted hold every sample (an
+    /// undefined one added nothing), and are read that way.
+    fn defined_counts(&self) -> [u64; 5] {
+        self.defined.unwrap_or([self.samples; 5])
+    }
+
+    /// Averaged scalars (NaN where no sample defined one).
     pub fn mean_scalars(&self) -> GasScalars {
-        let n = self.samples as f64;
-        let m = |k: usize| {
-            if self.samples > 0 {
-                self.sum_scalars[k] / n
-            } else {
-                f64::NAN
-            }
-        };
+        let counts = self.defined_counts();
+        let mean = |sum: f64, n: u64| if n > 0 { sum / n as f64 } else { f64::NAN };
         GasScalars {
-            centre_share: if self.share_samples > 0 {
-                self.sum_scalars[0] / self.share_samples as f64
-            } else {
-                f64::NAN
-            },
-            pressure_drop: m(1),
-            total_pressure_drop: if self.samples > 0 {
-                self.sum_total_pressure_drop / n
-            } else {
-                f64::NAN
-            },
-            bed_gas_speed: m(2),
-            bed_superficial_speed: m(3),
-            burden_top: m(4),
+            centre_share: mean(self.sum_scalars[0], self.share_samples),
+            pressure_drop: mean(self.sum_scalars[1], counts[0]),
+            total_pressure_drop: mean(self.sum_total_pressure_drop, counts[4]),
+            bed_gas_speed: mean(self.sum_scalars[2], counts[1]),
+            bed_superficial_speed: mean(self.sum_scalars[3], counts[2]),
+            burden_top: mean(self.sum_scalars[4], counts[3]),
         }
     }
 
@@ -464,4 +478,52 @@ impl GasObserver {
 /// A finite number, or JSON null.
 fn num(x: f64) -> Value {
     if x.is_finite() { json!(x) } else { Value::Null }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scalars(x: f64) -> GasScalars {
+        GasScalars {
+            centre_share: x,
+            pressure_drop: x,
+            total_pressure_drop: x,
+            bed_gas_speed: x,
+            bed_superficial_speed: x,
+            burden_top: x,
+        }
+    }
+
+    /// Each scalar's mean is over the samples that define it: two samples of
+    /// 2 and 4 with an undefined one between give 3, not 2.
+    #[test]
+    fn an_undefined_sample_is_left_out_of_the_mean() {
+        let mut o = GasObserver::default();
+        for x in [2.0, f64::NAN, 4.0] {
+            o.add_scalars(&scalars(x));
+            o.samples += 1;
+        }
+        assert_eq!(o.mean_scalars(), scalars(3.0));
+        let none = GasObserver::default().mean_scalars();
+        assert!(none.pressure_drop.is_nan() && none.centre_share.is_nan());
+    }
+
+    /// A checkpoint written before the counts existed (`defined` absent)
+    /// holds sums over every sample: read that way, and counted on from
+    /// there when the run continues.
+    #[test]
+    fn an_older_checkpoint_counts_every_sample_it_holds() {
+        let mut o = GasObserver::default();
+        o.add_scalars(&scalars(2.0));
+        o.samples += 1;
+        let mut json = serde_json::to_value(&o).unwrap();
+        json.as_object_mut().unwrap().remove("defined");
+        let mut old: GasObserver = serde_json::from_value(json).unwrap();
+        assert_eq!(old.defined, None);
+        assert_eq!(old.mean_scalars(), scalars(2.0));
+        old.add_scalars(&scalars(4.0));
+        old.samples += 1;
+        assert_eq!(old.mean_scalars(), scalars(3.0));
+    }
 }
