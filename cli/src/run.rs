@@ -165,6 +165,9 @@ pub fn run(
         s.throughput / 1e6,
         report.out.display()
     );
+    for w in &s.warnings {
+        eprintln!("warning: {w}");
+    }
     Ok(())
 }
 

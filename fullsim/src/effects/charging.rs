@@ -62,6 +62,10 @@ pub struct ChargingEffect {
     charged: u64,
     want: bool,
     last_stock_line: f64,
+    /// Time of the first check, after the first layer was charged, that
+    /// found the resting burden's stock line at or above `stock_level` [s]:
+    /// the bed has filled; NaN until then.
+    first_full: f64,
     inserted_particles: u64,
     short_layers: u64,
 }
@@ -94,6 +98,7 @@ impl ChargingEffect {
             charged: 0,
             want: false,
             last_stock_line: f64::NAN,
+            first_full: f64::NAN,
             inserted_particles: 0,
             short_layers: 0,
         }
@@ -102,6 +107,12 @@ impl ChargingEffect {
     /// Layers charged so far.
     pub fn charged(&self) -> u64 {
         self.charged
+    }
+
+    /// When the resting burden first reached the charging level after
+    /// charging began [s] (the bed has filled); `None` while it never has.
+    pub fn first_full(&self) -> Option<f64> {
+        self.first_full.is_finite().then_some(self.first_full)
     }
 
     fn radial(&self, p: &Vec3) -> f64 {
@@ -114,11 +125,27 @@ impl ChargingEffect {
     /// The stock line: the mean over radial bins of the highest sphere top
     /// in each bin, within `probe_r` [m]; -inf for an empty bed.
     pub fn stock_line(&self, world: &crate::world::World) -> f64 {
+        self.stock_line_of(world, |_| true)
+    }
+
+    /// The stock line of the resting burden: as `stock_line`, over spheres
+    /// slower than half the release speed (at least 0.1 m/s), so that layers
+    /// still falling from the release height do not count as bed.
+    fn resting_stock_line(&self, world: &crate::world::World) -> f64 {
+        let v = (0.5 * self.velocity.norm()).max(0.1);
+        let p = &world.particles;
+        self.stock_line_of(world, |i| p.vel[i].norm_squared() < v * v)
+    }
+
+    fn stock_line_of(&self, world: &crate::world::World, keep: impl Fn(usize) -> bool) -> f64 {
         const BINS: usize = 16;
         let (r0, r1) = self.probe_r;
         let mut top = [f64::NEG_INFINITY; BINS];
         let p = &world.particles;
         for i in 0..p.owned() {
+            if !keep(i) {
+                continue;
+            }
             let r = self.radial(&p.pos[i]);
             if r < r0 || r >= r1 {
                 continue;
@@ -286,6 +313,16 @@ impl Effect for ChargingEffect {
                 }
                 let line = self.stock_line(ctx.world);
                 self.last_stock_line = line;
+                // Full: the resting burden, after charging began, at the
+                // level (an initial fill still settling, or a layer still
+                // falling, does not count).
+                if self.first_full.is_nan()
+                    && self.charged > 0
+                    && line >= self.stock_level
+                    && self.resting_stock_line(ctx.world) >= self.stock_level
+                {
+                    self.first_full = ctx.clock.time;
+                }
                 if line < self.stock_level && !self.want {
                     self.want = true;
                     ctx.world.pending.push(Change::Rebuild);
@@ -307,7 +344,9 @@ impl Effect for ChargingEffect {
             "layers_charged": self.charged,
             "particles_charged": self.inserted_particles,
             "layers_short_of_count": self.short_layers,
-            "stock_line_m": if self.last_stock_line.is_finite() { serde_json::json!(self.last_stock_line) } else { serde_json::Value::Null },
+            "stock_line_m": finite(self.last_stock_line),
+            "stock_level_m": self.stock_level,
+            "stock_level_first_reached_s": finite(self.first_full),
         })
     }
 
@@ -315,6 +354,7 @@ impl Effect for ChargingEffect {
         serde_json::json!({
             "rng": self.rng, "charged": self.charged, "want": self.want,
             "inserted": self.inserted_particles, "short": self.short_layers,
+            "first_full": finite(self.first_full), "last_line": finite(self.last_stock_line),
         })
     }
 
@@ -326,6 +366,24 @@ impl Effect for ChargingEffect {
         self.inserted_particles =
             serde_json::from_value(get("inserted")?).map_err(|e| e.to_string())?;
         self.short_layers = serde_json::from_value(get("short")?).map_err(|e| e.to_string())?;
+        // Added later: checkpoints written before have neither (NaN: not
+        // yet full, no line measured).
+        let opt = |k: &str| {
+            s.get(k)
+                .and_then(serde_json::Value::as_f64)
+                .unwrap_or(f64::NAN)
+        };
+        self.first_full = opt("first_full");
+        self.last_stock_line = opt("last_line");
         Ok(())
+    }
+}
+
+/// A finite number, or JSON null.
+fn finite(x: f64) -> serde_json::Value {
+    if x.is_finite() {
+        serde_json::json!(x)
+    } else {
+        serde_json::Value::Null
     }
 }

@@ -92,6 +92,9 @@ pub struct Summary {
     /// Largest overlap divided by the smaller radius, at the last step [-].
     pub max_overlap_ratio: f64,
     pub anomalies: Vec<Anomaly>,
+    /// What the reader of the observables should know (e.g. averages that
+    /// began while a charged bed was still filling).
+    pub warnings: Vec<String>,
     pub mass_balance: MassBalance,
     /// Each effect's `report()`, keyed by effect name (effects reporting
     /// nothing are left out).
@@ -156,11 +159,54 @@ impl Summary {
             },
             max_overlap_ratio: sim.stats.max_overlap_ratio,
             anomalies: sim.anomalies.clone(),
+            warnings: filling_warnings(&observables),
             mass_balance: w.mass_balance.clone(),
             observables,
             extra: Map::new(),
         }
     }
+}
+
+/// Averages that began before a charged bed first reached its stock level
+/// (the `charging` report's `stock_level_first_reached_s`): they mix the
+/// filling into what should describe the steady burden. One line per
+/// averaging effect (`observe`, `gas`), naming its field and both times.
+pub fn filling_warnings(observables: &Map<String, Value>) -> Vec<String> {
+    let Some(charging) = observables.get("charging") else {
+        return Vec::new();
+    };
+    let full = charging["stock_level_first_reached_s"].as_f64();
+    let level = charging["stock_level_m"].as_f64().unwrap_or(f64::NAN);
+    let mut out = Vec::new();
+    for (effect, field) in [
+        ("observe", "observe.average_from"),
+        ("gas", "gas.observe.average_from"),
+    ] {
+        let Some(r) = observables.get(effect) else {
+            continue;
+        };
+        // The gas keeps its observables one level down.
+        let r = if r.get("observables").is_some() {
+            &r["observables"]
+        } else {
+            r
+        };
+        let Some(from) = r["average_from_s"].as_f64() else {
+            continue;
+        };
+        match full {
+            Some(t) if t > from => out.push(format!(
+                "{field} = {from} s comes before the burden first reached the stock level \
+                 ({level} m) at {t:.2} s: the averages include the filling; start them after {t:.2} s"
+            )),
+            Some(_) => {}
+            None => out.push(format!(
+                "the burden never reached the stock level ({level} m): the averages from \
+                 {field} = {from} s describe a bed still filling"
+            )),
+        }
+    }
+    out
 }
 
 /// Seconds per timed part, in the timers' order.
@@ -190,4 +236,62 @@ fn ordered_map<S: serde::Serializer>(entries: &[(String, f64)], s: S) -> Result<
         m.serialize_entry(k, v)?;
     }
     m.end()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    fn observables(full: Value, observe_from: f64, gas_from: f64) -> Map<String, Value> {
+        let mut m = Map::new();
+        m.insert(
+            "charging".into(),
+            json!({ "stock_level_m": 3.5, "stock_level_first_reached_s": full }),
+        );
+        m.insert("observe".into(), json!({ "average_from_s": observe_from }));
+        m.insert(
+            "gas".into(),
+            json!({ "observables": { "average_from_s": gas_from } }),
+        );
+        m
+    }
+
+    /// Averages from 4 s in a bed that filled at 13.5 s are warned about,
+    /// each naming its field and both times; an average from 20 s is not.
+    #[test]
+    fn averages_begun_while_the_bed_filled_are_warned_about() {
+        let w = filling_warnings(&observables(json!(13.5), 4.0, 20.0));
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert!(w[0].starts_with("observe.average_from = 4 s"), "{}", w[0]);
+        assert!(
+            w[0].contains("13.50 s") && w[0].contains("3.5 m"),
+            "{}",
+            w[0]
+        );
+        let w = filling_warnings(&observables(json!(13.5), 4.0, 4.0));
+        assert_eq!(w.len(), 2, "{w:?}");
+        assert!(
+            w[1].starts_with("gas.observe.average_from = 4 s"),
+            "{}",
+            w[1]
+        );
+        assert!(filling_warnings(&observables(json!(13.5), 20.0, 20.0)).is_empty());
+    }
+
+    /// A bed that never reached its stock level: every average is flagged;
+    /// without charging nothing is.
+    #[test]
+    fn a_bed_that_never_filled_is_warned_about_and_no_charging_is_not() {
+        let w = filling_warnings(&observables(Value::Null, 20.0, 20.0));
+        assert_eq!(w.len(), 2, "{w:?}");
+        assert!(
+            w[0].contains("never reached the stock level (3.5 m)"),
+            "{}",
+            w[0]
+        );
+        let mut m = observables(Value::Null, 4.0, 4.0);
+        m.remove("charging");
+        assert!(filling_warnings(&m).is_empty());
+    }
 }
