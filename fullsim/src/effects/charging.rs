@@ -344,6 +344,7 @@ impl Effect for ChargingEffect {
             "layers_charged": self.charged,
             "particles_charged": self.inserted_particles,
             "layers_short_of_count": self.short_layers,
+            "max_layers": self.max_layers,
             "stock_line_m": finite(self.last_stock_line),
             "stock_level_m": self.stock_level,
             "stock_level_first_reached_s": finite(self.first_full),

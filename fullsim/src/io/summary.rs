@@ -177,6 +177,10 @@ pub fn filling_warnings(observables: &Map<String, Value>) -> Vec<String> {
     };
     let full = charging["stock_level_first_reached_s"].as_f64();
     let level = charging["stock_level_m"].as_f64().unwrap_or(f64::NAN);
+    // A charging that stopped at its `max_layers` (Case IV: a set number of
+    // layers onto a bed) is not meant to fill the furnace.
+    let limit = charging["max_layers"].as_u64().unwrap_or(0);
+    let finished = limit > 0 && charging["layers_charged"].as_u64().unwrap_or(0) >= limit;
     let mut out = Vec::new();
     for (effect, field) in [
         ("observe", "observe.average_from"),
@@ -200,6 +204,7 @@ pub fn filling_warnings(observables: &Map<String, Value>) -> Vec<String> {
                  ({level} m) at {t:.2} s: the averages include the filling; start them after {t:.2} s"
             )),
             Some(_) => {}
+            None if finished => {}
             None => out.push(format!(
                 "the burden never reached the stock level ({level} m): the averages from \
                  {field} = {from} s describe a bed still filling"
@@ -279,8 +284,9 @@ mod tests {
         assert!(filling_warnings(&observables(json!(13.5), 20.0, 20.0)).is_empty());
     }
 
-    /// A bed that never reached its stock level: every average is flagged;
-    /// without charging nothing is.
+    /// A bed that never reached its stock level: every average is flagged,
+    /// unless the charging ran its set number of layers; without charging
+    /// nothing is.
     #[test]
     fn a_bed_that_never_filled_is_warned_about_and_no_charging_is_not() {
         let w = filling_warnings(&observables(Value::Null, 20.0, 20.0));
@@ -291,6 +297,12 @@ mod tests {
             w[0]
         );
         let mut m = observables(Value::Null, 4.0, 4.0);
+        // A charging that ran its set number of layers is not a filling.
+        m["charging"]["max_layers"] = json!(12);
+        m["charging"]["layers_charged"] = json!(12);
+        assert!(filling_warnings(&m).is_empty());
+        m["charging"]["layers_charged"] = json!(11);
+        assert_eq!(filling_warnings(&m).len(), 2);
         m.remove("charging");
         assert!(filling_warnings(&m).is_empty());
     }
