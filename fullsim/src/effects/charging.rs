@@ -7,6 +7,7 @@
 //! Must not: insert while ghost images exist; it asks for a list rebuild and
 //! inserts in the rebuild's `PreRebuild` stage.
 
+use super::observe::finite_or_null;
 use super::{Anomaly, Effect, Stage, StepContext};
 use crate::Vec3;
 use crate::rng::Pcg32;
@@ -107,12 +108,6 @@ impl ChargingEffect {
     /// Layers charged so far.
     pub fn charged(&self) -> u64 {
         self.charged
-    }
-
-    /// When the resting burden first reached the charging level after
-    /// charging began [s] (the bed has filled); `None` while it never has.
-    pub fn first_full(&self) -> Option<f64> {
-        self.first_full.is_finite().then_some(self.first_full)
     }
 
     fn radial(&self, p: &Vec3) -> f64 {
@@ -345,9 +340,9 @@ impl Effect for ChargingEffect {
             "particles_charged": self.inserted_particles,
             "layers_short_of_count": self.short_layers,
             "max_layers": self.max_layers,
-            "stock_line_m": finite(self.last_stock_line),
+            "stock_line_m": finite_or_null(self.last_stock_line),
             "stock_level_m": self.stock_level,
-            "stock_level_first_reached_s": finite(self.first_full),
+            "stock_level_first_reached_s": finite_or_null(self.first_full),
         })
     }
 
@@ -355,7 +350,7 @@ impl Effect for ChargingEffect {
         serde_json::json!({
             "rng": self.rng, "charged": self.charged, "want": self.want,
             "inserted": self.inserted_particles, "short": self.short_layers,
-            "first_full": finite(self.first_full), "last_line": finite(self.last_stock_line),
+            "first_full": finite_or_null(self.first_full), "last_line": finite_or_null(self.last_stock_line),
         })
     }
 
@@ -377,14 +372,5 @@ impl Effect for ChargingEffect {
         self.first_full = opt("first_full");
         self.last_stock_line = opt("last_line");
         Ok(())
-    }
-}
-
-/// A finite number, or JSON null.
-fn finite(x: f64) -> serde_json::Value {
-    if x.is_finite() {
-        serde_json::json!(x)
-    } else {
-        serde_json::Value::Null
     }
 }

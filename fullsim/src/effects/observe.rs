@@ -546,7 +546,7 @@ impl ObserveEffect {
     }
 }
 
-fn finite_or_null(x: f64) -> serde_json::Value {
+pub(crate) fn finite_or_null(x: f64) -> serde_json::Value {
     if x.is_finite() {
         serde_json::json!(x)
     } else {
