@@ -15,6 +15,15 @@ fn the_fill_time_is_when_the_bed_mass_stops_growing() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/sweeps/ebf-mini.toml");
     let text = std::fs::read_to_string(&path).unwrap();
     let spec = parse_scene(&text, "ebf-mini.toml").unwrap();
+    // Particles per layer of the charging cycle, from the scene itself.
+    let per_layer: Vec<u64> = spec
+        .charging
+        .as_ref()
+        .unwrap()
+        .layers
+        .iter()
+        .map(|l| l.zones.iter().map(|z| z.count as u64).sum())
+        .collect();
     let mut b = build_scene(spec, "ebf-mini.toml", path.parent().unwrap(), Some(1)).unwrap();
     let dt = b.derived.dt;
     // Mass in the bed every 0.1 s over the first 4 s.
@@ -54,4 +63,83 @@ fn the_fill_time_is_when_the_bed_mass_stops_growing() {
         "a second before the fill time the bed already held {} of {peak} kg",
         mass_at(full - 1.0)
     );
+
+    // Every charged layer holds its count. Between the release height and
+    // the top of this scene's container only a few particles fit at once
+    // (before pouring, 147 layers in 6 s placed 585 particles, about 4 of
+    // the 15 asked each); the rest pours in as the first part falls clear.
+    let layers = report["layers_charged"].as_u64().unwrap();
+    let asked: u64 = (0..layers)
+        .map(|k| per_layer[k as usize % per_layer.len()])
+        .sum();
+    let placed = report["particles_charged"].as_u64().unwrap();
+    let pouring = report["particles_still_pouring"].as_u64().unwrap();
+    assert_eq!(
+        report["layers_short_of_count"].as_u64(),
+        Some(0),
+        "{report}"
+    );
+    assert_eq!(placed + pouring, asked, "{report}");
+}
+
+/// A checkpoint written while a layer is still pouring resumes to the same
+/// bits: the remainder, its boxes and the idle count are saved with it.
+#[test]
+fn a_run_resumed_mid_pour_matches_the_uninterrupted_run() {
+    use hoogoven_fullsim::io::{load_checkpoint, save_checkpoint};
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/sweeps/ebf-mini.toml");
+    // A run resumes to the same bits from a step where the uninterrupted run
+    // also rebuilt its lists: a multiple of `checkpoint_every`, made 50 here
+    // so that one falls inside a pour.
+    let text = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace("checkpoint_every = 10000", "checkpoint_every = 50");
+    assert!(text.contains("checkpoint_every = 50"));
+    let build = || {
+        let spec = parse_scene(&text, "ebf-mini.toml").unwrap();
+        build_scene(spec, "ebf-mini.toml", path.parent().unwrap(), Some(1)).unwrap()
+    };
+    let pouring = |s: &hoogoven_fullsim::sim::Simulation| {
+        let k = s
+            .effect_names()
+            .iter()
+            .position(|&e| e == "charging")
+            .unwrap();
+        s.effects()[k].report()["particles_still_pouring"]
+            .as_u64()
+            .unwrap()
+    };
+    // Step on until a layer is pouring (within the first 2 s of charging).
+    let mut a = build();
+    let mut steps = 0;
+    while pouring(&a.sim) == 0 {
+        assert!(a.sim.clock.time < 3.0, "no layer poured by 3 s");
+        a.sim.run_steps(50).unwrap();
+        steps += 50;
+    }
+    let left = pouring(&a.sim);
+    let dir = std::env::temp_dir().join(format!("hoogoven-pour-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let ckpt = dir.join("c.bin");
+    save_checkpoint(&ckpt, &a.sim, "pour").unwrap();
+    let mut b = build();
+    load_checkpoint(&ckpt, &mut b.sim, "pour").unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    assert_eq!(pouring(&b.sim), left, "the remainder is restored");
+    // On until the pour is done and the next layer has begun.
+    a.sim.run_steps(2000).unwrap();
+    b.sim.run_steps(2000).unwrap();
+    let bits = |s: &hoogoven_fullsim::sim::Simulation| -> Vec<u64> {
+        let p = &s.world.particles;
+        (0..p.owned())
+            .flat_map(|i| [p.pos[i].x, p.pos[i].y, p.pos[i].z, p.vel[i].z])
+            .map(f64::to_bits)
+            .chain([p.owned() as u64])
+            .collect()
+    };
+    eprintln!(
+        "checkpoint at step {steps} with {left} particles still to pour; {} particles 2000 steps on",
+        a.sim.world.particles.owned()
+    );
+    assert_eq!(bits(&a.sim), bits(&b.sim), "resumed run differs");
 }

@@ -4,6 +4,10 @@
 //! fallen below the charging level, and inserting the next layer of the
 //! cycle in radial zones (like a rotating chute: counts per zone, ore near
 //! the wall, coke across the width), each layer with its own tag.
+//! A layer whose count does not fit between `release_z` and the top of the
+//! container at once is charged as a stream: what fits is placed, the rest
+//! at the following checks as the first part falls clear, like a chute that
+//! keeps pouring. No new layer starts while one is still pouring.
 //! Must not: insert while ghost images exist; it asks for a list rebuild and
 //! inserts in the rebuild's `PreRebuild` stage.
 
@@ -29,6 +33,22 @@ pub struct ChargeLayer {
     pub template: Template,
     pub zones: Vec<ChargeZone>,
 }
+
+/// The part of a layer's zone still to be placed: its insertion box and
+/// how many instances are left.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+struct Pouring {
+    zone: usize,
+    lo: [f64; 3],
+    hi: [f64; 3],
+    left: usize,
+}
+
+/// Checks in a row that place nothing of a pouring layer before its
+/// remainder is dropped and the layer counted short: 100 checks (2 s at the
+/// default interval) is many times the time a released block takes to fall
+/// clear of the release box.
+const GIVE_UP_CHECKS: u32 = 100;
 
 /// Shape of the charging cross-section.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -69,6 +89,12 @@ pub struct ChargingEffect {
     first_full: f64,
     inserted_particles: u64,
     short_layers: u64,
+    /// The layer being poured: its cycle index, tag and what is left.
+    pouring: Vec<Pouring>,
+    pouring_layer: usize,
+    pouring_tag: u32,
+    /// Checks in a row at which nothing of `pouring` could be placed.
+    idle_checks: u32,
 }
 
 impl ChargingEffect {
@@ -102,6 +128,10 @@ impl ChargingEffect {
             first_full: f64::NAN,
             inserted_particles: 0,
             short_layers: 0,
+            pouring: Vec::new(),
+            pouring_layer: 0,
+            pouring_tag: 0,
+            idle_checks: 0,
         }
     }
 
@@ -157,14 +187,26 @@ impl ChargingEffect {
         }
     }
 
-    fn insert_layer(&mut self, world: &mut crate::world::World) {
+    /// Starts the next layer of the cycle: its zones' boxes and counts
+    /// become the pouring remainder, and as much as fits is placed now.
+    fn start_layer(&mut self, world: &mut crate::world::World) {
         let k = (self.charged % self.layers.len() as u64) as usize;
-        let tag = self.first_tag + self.charged as u32;
-        let layer = self.layers[k].clone();
-        let mass_before = world.total_mass();
-        let mut short = false;
-        for zone in &layer.zones {
-            let boxes: Vec<(Vec3, Vec3, usize)> = match self.geometry {
+        self.pouring_layer = k;
+        self.pouring_tag = self.first_tag + self.charged as u32;
+        self.pouring.clear();
+        self.idle_checks = 0;
+        for (z, zone) in self.layers[k].zones.iter().enumerate() {
+            let mut push = |lo: Vec3, hi: Vec3, left: usize| {
+                if left > 0 {
+                    self.pouring.push(Pouring {
+                        zone: z,
+                        lo: [lo.x, lo.y, lo.z],
+                        hi: [hi.x, hi.y, hi.z],
+                        left,
+                    });
+                }
+            };
+            match self.geometry {
                 ChargeGeometry::Slot { y0, y1, mirror } => {
                     let h = 10.0 * (zone.r_max - zone.r_min).max(1.0);
                     let right = (
@@ -172,62 +214,80 @@ impl ChargingEffect {
                         Vec3::new(zone.r_max, y1, self.release_z + h),
                     );
                     if mirror {
-                        let left = (
+                        let half = zone.count / 2;
+                        push(right.0, right.1, zone.count - half);
+                        push(
                             Vec3::new(-zone.r_max, y0, self.release_z),
                             Vec3::new(-zone.r_min, y1, self.release_z + h),
+                            half,
                         );
-                        let half = zone.count / 2;
-                        vec![
-                            (right.0, right.1, zone.count - half),
-                            (left.0, left.1, half),
-                        ]
                     } else {
-                        vec![(right.0, right.1, zone.count)]
+                        push(right.0, right.1, zone.count);
                     }
                 }
                 ChargeGeometry::Ring => {
                     let h = 10.0 * zone.r_max;
-                    vec![(
+                    push(
                         Vec3::new(-zone.r_max, -zone.r_max, self.release_z),
                         Vec3::new(zone.r_max, zone.r_max, self.release_z + h),
                         zone.count,
-                    )]
+                    );
                 }
-            };
-            for (lo, hi, count) in boxes {
-                let before = world.particle_count();
-                let got = match self.geometry {
-                    ChargeGeometry::Slot { .. } => insert_lattice(
-                        world,
-                        &layer.template,
-                        count,
-                        lo,
-                        hi,
-                        self.velocity,
-                        tag,
-                        &mut self.rng,
-                    ),
-                    ChargeGeometry::Ring => insert_ring(
-                        world,
-                        &layer.template,
-                        count,
-                        zone,
-                        lo,
-                        hi,
-                        self.velocity,
-                        tag,
-                        &mut self.rng,
-                    ),
-                };
-                short |= got.placed < count;
-                self.inserted_particles += (world.particle_count() - before) as u64;
             }
         }
-        if short {
-            self.short_layers += 1;
+        self.charged += 1;
+        self.pour(world);
+    }
+
+    /// Places as much of the pouring remainder as fits now; drops it, and
+    /// counts the layer short, after `GIVE_UP_CHECKS` checks in a row that
+    /// place nothing.
+    fn pour(&mut self, world: &mut crate::world::World) {
+        let layer = &self.layers[self.pouring_layer];
+        let mass_before = world.total_mass();
+        let mut placed = 0;
+        for part in &mut self.pouring {
+            let lo = Vec3::new(part.lo[0], part.lo[1], part.lo[2]);
+            let hi = Vec3::new(part.hi[0], part.hi[1], part.hi[2]);
+            let before = world.particle_count();
+            let got = match self.geometry {
+                ChargeGeometry::Slot { .. } => insert_lattice(
+                    world,
+                    &layer.template,
+                    part.left,
+                    lo,
+                    hi,
+                    self.velocity,
+                    self.pouring_tag,
+                    &mut self.rng,
+                ),
+                ChargeGeometry::Ring => insert_ring(
+                    world,
+                    &layer.template,
+                    part.left,
+                    &layer.zones[part.zone],
+                    lo,
+                    hi,
+                    self.velocity,
+                    self.pouring_tag,
+                    &mut self.rng,
+                ),
+            };
+            part.left -= got.placed;
+            placed += got.placed;
+            self.inserted_particles += (world.particle_count() - before) as u64;
         }
         world.mass_balance.charged += world.total_mass() - mass_before;
-        self.charged += 1;
+        self.pouring.retain(|p| p.left > 0);
+        if placed > 0 {
+            self.idle_checks = 0;
+        } else if !self.pouring.is_empty() {
+            self.idle_checks += 1;
+            if self.idle_checks >= GIVE_UP_CHECKS {
+                self.pouring.clear();
+                self.short_layers += 1;
+            }
+        }
     }
 }
 
@@ -301,9 +361,18 @@ impl Effect for ChargingEffect {
     fn run(&mut self, stage: Stage, ctx: &mut StepContext) -> Result<(), Anomaly> {
         match stage {
             Stage::EndStep => {
-                if ctx.clock.step % self.every != 0
-                    || (self.max_layers > 0 && self.charged >= self.max_layers)
-                {
+                if ctx.clock.step % self.every != 0 {
+                    return Ok(());
+                }
+                if !self.pouring.is_empty() {
+                    // A layer is still pouring: place more of it.
+                    if !self.want {
+                        self.want = true;
+                        ctx.world.pending.push(Change::Rebuild);
+                    }
+                    return Ok(());
+                }
+                if self.max_layers > 0 && self.charged >= self.max_layers {
                     return Ok(());
                 }
                 let line = self.stock_line(ctx.world);
@@ -326,7 +395,11 @@ impl Effect for ChargingEffect {
             Stage::PreRebuild => {
                 if self.want {
                     self.want = false;
-                    self.insert_layer(ctx.world);
+                    if self.pouring.is_empty() {
+                        self.start_layer(ctx.world);
+                    } else {
+                        self.pour(ctx.world);
+                    }
                 }
             }
             _ => {}
@@ -339,6 +412,7 @@ impl Effect for ChargingEffect {
             "layers_charged": self.charged,
             "particles_charged": self.inserted_particles,
             "layers_short_of_count": self.short_layers,
+            "particles_still_pouring": self.pouring.iter().map(|p| p.left).sum::<usize>(),
             "max_layers": self.max_layers,
             "stock_line_m": finite_or_null(self.last_stock_line),
             "stock_level_m": self.stock_level,
@@ -351,6 +425,8 @@ impl Effect for ChargingEffect {
             "rng": self.rng, "charged": self.charged, "want": self.want,
             "inserted": self.inserted_particles, "short": self.short_layers,
             "first_full": finite_or_null(self.first_full), "last_line": finite_or_null(self.last_stock_line),
+            "pouring": self.pouring, "pouring_layer": self.pouring_layer,
+            "pouring_tag": self.pouring_tag, "idle_checks": self.idle_checks,
         })
     }
 
@@ -371,6 +447,28 @@ impl Effect for ChargingEffect {
         };
         self.first_full = opt("first_full");
         self.last_stock_line = opt("last_line");
+        // Added later still: older checkpoints were written between layers
+        // (a layer was placed whole or short at once), so nothing pours.
+        self.pouring = match s.get("pouring") {
+            Some(v) => serde_json::from_value(v.clone()).map_err(|e| e.to_string())?,
+            None => Vec::new(),
+        };
+        let int = |k: &str| s.get(k).and_then(serde_json::Value::as_u64).unwrap_or(0);
+        self.pouring_layer = int("pouring_layer") as usize;
+        self.pouring_tag = int("pouring_tag") as u32;
+        self.idle_checks = int("idle_checks") as u32;
+        if self.pouring_layer >= self.layers.len()
+            || self
+                .pouring
+                .iter()
+                .any(|p| p.zone >= self.layers[self.pouring_layer].zones.len())
+        {
+            return Err(format!(
+                "pouring layer {} does not match the scene's {} charging layers",
+                self.pouring_layer,
+                self.layers.len()
+            ));
+        }
         Ok(())
     }
 }
