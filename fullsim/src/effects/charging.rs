@@ -364,15 +364,8 @@ impl Effect for ChargingEffect {
                 if ctx.clock.step % self.every != 0 {
                     return Ok(());
                 }
-                if !self.pouring.is_empty() {
-                    // A layer is still pouring: place more of it.
-                    if !self.want {
-                        self.want = true;
-                        ctx.world.pending.push(Change::Rebuild);
-                    }
-                    return Ok(());
-                }
-                if self.max_layers > 0 && self.charged >= self.max_layers {
+                let pouring = !self.pouring.is_empty();
+                if !pouring && self.max_layers > 0 && self.charged >= self.max_layers {
                     return Ok(());
                 }
                 let line = self.stock_line(ctx.world);
@@ -387,7 +380,9 @@ impl Effect for ChargingEffect {
                 {
                     self.first_full = ctx.clock.time;
                 }
-                if line < self.stock_level && !self.want {
+                // While a layer pours, place more of it; otherwise charge
+                // the next layer when the line is below the level.
+                if (pouring || line < self.stock_level) && !self.want {
                     self.want = true;
                     ctx.world.pending.push(Change::Rebuild);
                 }
