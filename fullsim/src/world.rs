@@ -72,6 +72,10 @@ pub struct World {
     pub max_radius: f64,
     /// Whether periodic image columns are kept (set once, before inserting).
     periodic: bool,
+    /// The periodic range of each axis, `None` where the axis is not
+    /// periodic [m]: insertions during a run check their overlaps against
+    /// the images across the periodic faces too.
+    pub periodic_box: [Option<(f64, f64)>; 3],
 }
 
 impl World {
@@ -90,12 +94,35 @@ impl World {
             mass_balance: MassBalance::default(),
             max_radius,
             periodic: false,
+            periodic_box: [None; 3],
         }
     }
 
     /// Whether periodic image columns are kept.
     pub fn periodic(&self) -> bool {
         self.periodic
+    }
+
+    /// The shifts to a sphere's periodic images: every combination of
+    /// -L, 0, +L over the periodic axes, except no shift at all.
+    pub fn periodic_shifts(&self) -> Vec<Vec3> {
+        let mut shifts = vec![Vec3::zeros()];
+        for (a, r) in self.periodic_box.iter().enumerate() {
+            if let Some((lo, hi)) = r {
+                let l = hi - lo;
+                let mut next = Vec::with_capacity(shifts.len() * 3);
+                for s in &shifts {
+                    for k in [-1.0, 0.0, 1.0] {
+                        let mut t = *s;
+                        t[a] += k * l;
+                        next.push(t);
+                    }
+                }
+                shifts = next;
+            }
+        }
+        shifts.retain(|s| *s != Vec3::zeros());
+        shifts
     }
 
     /// Keeps periodic image columns from now on (call before inserting).
@@ -320,5 +347,36 @@ impl World {
     pub fn particle_count(&self) -> usize {
         let p = &self.particles;
         (0..p.owned()).filter(|&i| p.body[i] == NO_BODY).count() + self.bodies.len()
+    }
+}
+
+#[cfg(test)]
+mod periodic_tests {
+    use super::*;
+
+    #[test]
+    fn periodic_shifts_are_every_image_but_the_sphere_itself() {
+        let materials = crate::materials::MaterialTable::new(
+            vec![crate::materials::Material {
+                name: "m".into(),
+                density: 1000.0,
+                shear_modulus: 1e7,
+                poisson: 0.25,
+            }],
+            hoogoven_core::contact::NormalForceLimit::None,
+            |_, _| crate::materials::Interaction {
+                restitution: 0.5,
+                static_friction: 0.5,
+                rolling_friction: 0.0,
+            },
+        );
+        let mut w = World::new(materials, WallSet::default(), Vec3::zeros(), 0.01);
+        assert!(w.periodic_shifts().is_empty());
+        w.periodic_box = [Some((0.0, 2.0)), Some((-0.05, 0.05)), None];
+        let s = w.periodic_shifts();
+        assert_eq!(s.len(), 8);
+        assert!(s.contains(&Vec3::new(2.0, -0.1, 0.0)));
+        assert!(s.contains(&Vec3::new(0.0, 0.1, 0.0)));
+        assert!(!s.contains(&Vec3::zeros()));
     }
 }

@@ -244,6 +244,9 @@ impl ChargingEffect {
     /// place nothing.
     fn pour(&mut self, world: &mut crate::world::World) {
         let layer = &self.layers[self.pouring_layer];
+        // Spheres charged earlier may lie across a periodic face from the
+        // release box: the new ones are checked against their images.
+        let images = world.periodic_shifts();
         let mass_before = world.total_mass();
         let mut placed = 0;
         for part in &mut self.pouring {
@@ -260,6 +263,7 @@ impl ChargingEffect {
                     self.velocity,
                     self.pouring_tag,
                     &mut self.rng,
+                    &images,
                 ),
                 ChargeGeometry::Ring => insert_ring(
                     world,
@@ -271,6 +275,7 @@ impl ChargingEffect {
                     self.velocity,
                     self.pouring_tag,
                     &mut self.rng,
+                    &images,
                 ),
             };
             part.left -= got.placed;
@@ -303,13 +308,18 @@ fn insert_ring(
     vel: Vec3,
     tag: u32,
     rng: &mut Pcg32,
+    images: &[Vec3],
 ) -> crate::scene::insert::Inserted {
     // Lattice points of the annulus's bounding box; those whose bounding
     // sphere leaves the annulus are skipped.
     let rb = t.bounding_radius();
     let a = 2.0 * rb * 1.05;
     let mut placed = 0;
-    let mut occ = crate::scene::insert::Occupancy::of_world(world, 2.0 * rb.max(world.max_radius));
+    let mut occ = crate::scene::insert::Occupancy::of_world_with_images(
+        world,
+        2.0 * rb.max(world.max_radius),
+        images,
+    );
     let nx = ((hi.x - lo.x) / a).floor() as i64;
     let nz = ((hi.z - lo.z) / a).floor() as i64;
     'outer: for iz in 0..nz {

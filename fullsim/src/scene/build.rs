@@ -210,6 +210,7 @@ pub fn build_scene(
     if periodic {
         // Image columns exist only with periodic boundaries.
         world.set_periodic();
+        world.periodic_box = axes;
     }
 
     let mut rng = Pcg32::new(spec.scene.seed, 0x686f_6f67);
@@ -895,7 +896,7 @@ fn insert_all(
                     ));
                 }
                 let got = if ins.method == "lattice" {
-                    insert_lattice(world, t, count, lo, hi, vel, ins.tag, rng)
+                    insert_lattice(world, t, count, lo, hi, vel, ins.tag, rng, &[])
                 } else {
                     insert_random(world, t, count, lo, hi, vel, ins.tag, rng)
                 };

@@ -185,14 +185,24 @@ impl Template {
 pub struct Occupancy {
     cell: f64,
     map: HashMap<(i64, i64, i64), Vec<(Vec3, f64)>>,
+    /// Every sphere is also entered at these shifts (its periodic images).
+    images: Vec<Vec3>,
 }
 
 impl Occupancy {
     /// Occupancy of the world's current spheres, hashed in cells of `cell` [m].
     pub fn of_world(world: &World, cell: f64) -> Self {
+        Self::of_world_with_images(world, cell, &[])
+    }
+
+    /// As `of_world`, with every sphere, present and added, also entered at
+    /// each of `images` (the shifts to its periodic images), so that a new
+    /// sphere cannot overlap one across a periodic face.
+    pub fn of_world_with_images(world: &World, cell: f64, images: &[Vec3]) -> Self {
         let mut o = Occupancy {
             cell,
             map: HashMap::new(),
+            images: images.to_vec(),
         };
         let p = &world.particles;
         for i in 0..p.owned() {
@@ -212,6 +222,11 @@ impl Occupancy {
     pub fn add(&mut self, c: Vec3, r: f64) {
         let k = self.key(&c);
         self.map.entry(k).or_default().push((c, r));
+        for i in 0..self.images.len() {
+            let q = c + self.images[i];
+            let k = self.key(&q);
+            self.map.entry(k).or_default().push((q, r));
+        }
     }
 
     /// Whether a sphere at `c` of radius `r` (no larger than the cell) is clear.
@@ -252,7 +267,8 @@ pub struct Inserted {
 /// Fills the box [lo, hi] with up to `count` instances on a cubic lattice of
 /// spacing slightly above the bounding diameter, bottom layer first, with a
 /// small random jitter and random orientation; positions touching a wall or
-/// an existing sphere are skipped.
+/// an existing sphere (or, with `images`, the shifts to the periodic images,
+/// one of its images) are skipped.
 #[allow(clippy::too_many_arguments)]
 pub fn insert_lattice(
     world: &mut World,
@@ -263,6 +279,7 @@ pub fn insert_lattice(
     vel: Vec3,
     tag: u32,
     rng: &mut Pcg32,
+    images: &[Vec3],
 ) -> Inserted {
     let rb = t.bounding_radius();
     let a = 2.0 * rb * 1.05;
@@ -272,7 +289,7 @@ pub fn insert_lattice(
         ((hi.y - lo.y - 2.0 * rb) / a).floor() as i64 + 1,
         ((hi.z - lo.z - 2.0 * rb) / a).floor() as i64 + 1,
     ];
-    let mut occ = Occupancy::of_world(world, 2.0 * rb.max(world.max_radius));
+    let mut occ = Occupancy::of_world_with_images(world, 2.0 * rb.max(world.max_radius), images);
     let mut placed = 0;
     'outer: for iz in 0..n[2].max(0) {
         for iy in 0..n[1].max(0) {
@@ -427,4 +444,40 @@ pub fn read_lammps_data(text: &str) -> Result<Vec<DataAtom>, String> {
         return Err("no 'Atoms' section with atoms found".into());
     }
     Ok(atoms)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A sphere just inside the top of a periodic depth blocks a new one
+    /// just inside the bottom once its image is entered, as the engine's
+    /// ghosts would make them overlap; without images the overlap is missed.
+    #[test]
+    fn an_image_across_a_periodic_face_blocks_an_overlapping_insertion() {
+        let (l, r) = (0.14, 0.0385);
+        let shifts = [Vec3::new(0.0, -l, 0.0), Vec3::new(0.0, l, 0.0)];
+        let old = Vec3::new(0.5, l - 0.005, 1.0);
+        let new = Vec3::new(0.5, 0.03, 1.0);
+        // Through the face they are 0.035 m apart, under 2r = 0.077 m.
+        let mut plain = Occupancy {
+            cell: 2.0 * r,
+            map: HashMap::new(),
+            images: Vec::new(),
+        };
+        plain.add(old, r);
+        assert!(
+            plain.is_free(&new, r),
+            "without images the overlap is missed"
+        );
+        let mut with = Occupancy {
+            images: shifts.to_vec(),
+            ..plain
+        };
+        with.map.clear();
+        with.add(old, r);
+        assert!(!with.is_free(&new, r));
+        // Beside it, farther than 2r from the sphere and its images: free.
+        assert!(with.is_free(&Vec3::new(0.58, 0.03, 1.0), r));
+    }
 }
