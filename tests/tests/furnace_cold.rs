@@ -35,7 +35,7 @@ fn run(name: &str) -> (Value, f64) {
 /// present in (a) and (b), which has mostly disappeared in (c)". Both slots
 /// run in parallel (one core each).
 #[test]
-#[ignore = "issue 4: not reproduced at the reduced size. Current engine: half slot 0 vs full slot 0 m2 (seed 7; shaft descent 0.0593 / 0.0575 m/s), 0.0078 vs 0.0078 m2 (seed 11); seed 3 hangs both slots at ~11 s (0.0392 vs 0.0470 m2). The earlier pass (0.0313 vs 0.0078 m2, explicit dashpot before 418207e) held for seed 7 only: with that engine seed 11 gives 0.0157 vs 0.0157 m2 (the half-slot bed hung at 16 s). Nor at the study's size (0.022 m spheres, 20 s at five times the draw): 0.031 vs 0.055 m2, both a band on the bosh wall, the axis at the shaft mean. Kept as the check to meet; docs/reproduction.md"]
+#[ignore = "issue 4: not reproduced at the reduced size. With full charged layers (2026-12-20): half slot 0 vs full slot 0.0078 m2 (seed 7; shaft descent 0.057 / 0.057 m/s), 0.0078 vs 0 m2 (seed 11), 0 vs 0 m2 (seed 3); in seeds 11 and 3 the half-slot bed hangs over its raceway at ~17 s. Before (layers short of their counts): 0 vs 0 m2 (seed 7), 0.0078 vs 0.0078 m2 (seed 11); seed 3 hung both slots at ~11 s. The earlier pass (0.0313 vs 0.0078 m2, explicit dashpot before 418207e) held for seed 7 only: with that engine seed 11 gives 0.0157 vs 0.0157 m2 (the half-slot bed hung at 16 s). Nor at the study's size (0.022 m spheres, 20 s at five times the draw): 0.031 vs 0.055 m2, both a band on the bosh wall, the axis at the shaft mean. Kept as the check to meet; docs/reproduction.md"]
 fn half_slot_deadman_exceeds_twice_the_full_slot_deadman() {
     let (half, full) = std::thread::scope(|s| {
         let a = s.spawn(|| run("geometry-a-half-slot.toml"));
