@@ -731,7 +731,7 @@ Raceways from {CASE5_RACEWAY_START} s, after the fill has settled.
     blocks.append("[[charging.layers]]\ntemplate = \"coke\"\nzones = [%s]\n" % fmt({"r_min": 0.0, "r_max": zone(0.0, 0.45, rb_pyr), "count": coke_layer}))
     blocks.append(table("observe", {"radial": "abs_x", "r_max": 0.75, "z_min": 1.15, "z_max": 6.8, "nr": 10, "nz": 38,
                                     "profile_heights": [3.5, 4.5, 5.5], "band": 0.1, "shaft": [4.0, 6.0], "ore": "pellet",
-                                    "average_from": 10.0 if reduced else 80.0, "every": 0.05, "hearth": [0.0, 0.8]}))
+                                    "average_from": 12.0 if reduced else 80.0, "every": 0.05, "hearth": [0.0, 0.8]}))
     blocks.append(table("output", {"series_every": 0.5, "particles_every": 2.5 if reduced else 10.0, "checkpoint_every": 20000}))
     write(("reduced/" if reduced else "") + name + ".toml", header, blocks)
 
