@@ -267,8 +267,8 @@ pub struct Inserted {
 /// Fills the box [lo, hi] with up to `count` instances on a cubic lattice of
 /// spacing slightly above the bounding diameter, bottom layer first, with a
 /// small random jitter and random orientation; positions touching a wall or
-/// an existing sphere (or, with `images`, the shifts to the periodic images,
-/// one of its images) are skipped.
+/// an existing sphere are skipped; with `images` (the shifts to the
+/// periodic images), so are positions touching an image of one.
 #[allow(clippy::too_many_arguments)]
 pub fn insert_lattice(
     world: &mut World,
