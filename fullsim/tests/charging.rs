@@ -143,3 +143,74 @@ fn a_run_resumed_mid_pour_matches_the_uninterrupted_run() {
     );
     assert_eq!(bits(&a.sim), bits(&b.sim), "resumed run differs");
 }
+
+/// `fill_layers`: the first entries of `[[charging.layers]]` are charged
+/// once, in order, and only the rest repeat. The sweeps' mini slot gets a
+/// fill layer of 12 coke spheres before its pellet / coke cycle (20 / 10);
+/// each charged layer's tag says which entry it was, by its material and
+/// its count. A fill that leaves nothing to repeat is refused, naming the
+/// field.
+#[test]
+fn fill_layers_are_charged_once_before_the_cycle_repeats() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/sweeps/ebf-mini.toml");
+    let base = std::fs::read_to_string(&path).unwrap();
+    let fill = "first_tag = 1\nfill_layers = 1\n\n[[charging.layers]]\ntemplate = \"coke\"\nzones = [{ r_min = 0.0, r_max = 0.24, count = 12 }]\n";
+    let text = base.replacen("first_tag = 1\n", fill, 1);
+    assert!(text.contains("fill_layers = 1"));
+    let spec = parse_scene(&text, "fill.toml").unwrap();
+    let mut b = build_scene(spec, "fill.toml", path.parent().unwrap(), Some(1)).unwrap();
+    let steps = (1.5 / b.derived.dt).round() as u64;
+    b.sim.run_steps(steps).unwrap();
+    let names = b.sim.effect_names();
+    let k = names.iter().position(|&e| e == "charging").unwrap();
+    let report = b.sim.effects()[k].report();
+    assert_eq!(report["fill_layers"].as_u64(), Some(1), "{report}");
+    let charged = report["layers_charged"].as_u64().unwrap();
+    assert!(
+        charged >= 5,
+        "only {charged} layers charged in 1.5 s: {report}"
+    );
+
+    let world = &b.sim.world;
+    let id = |name: &str| {
+        let m = world
+            .materials
+            .materials
+            .iter()
+            .position(|m| m.name == name);
+        hoogoven_fullsim::particles::MaterialId(m.unwrap() as u16)
+    };
+    let (coke, pellet) = (id("coke"), id("pellet"));
+    let p = &world.particles;
+    // Tag 1 is the fill, then tags 2, 3, ... cycle pellet (20), coke (10).
+    // The newest layer may still be pouring, so it is left out.
+    for tag in 1..charged as u32 {
+        let of_tag: Vec<usize> = (0..p.owned()).filter(|&i| p.tag[i] == tag).collect();
+        let (material, count) = match tag {
+            1 => (coke, 12),
+            t if t % 2 == 0 => (pellet, 20),
+            _ => (coke, 10),
+        };
+        assert!(
+            of_tag.iter().all(|&i| p.material[i] == material),
+            "layer tag {tag}: expected material {material:?}"
+        );
+        // Pellets may already have melted at the drawn removal line.
+        let n = of_tag.len();
+        assert!(
+            n == count || (material == pellet && n < count),
+            "layer tag {tag}: {n} particles, expected {count}"
+        );
+    }
+
+    let bad = base.replacen("first_tag = 1\n", "first_tag = 1\nfill_layers = 2\n", 1);
+    let spec = parse_scene(&bad, "fill.toml").unwrap();
+    let err = build_scene(spec, "fill.toml", path.parent().unwrap(), Some(1))
+        .err()
+        .expect("a fill as long as the layer list must be refused")
+        .to_string();
+    assert!(
+        err.contains("charging.fill_layers") && err.contains('2'),
+        "error names the field and value: {err}"
+    );
+}

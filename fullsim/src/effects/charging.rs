@@ -7,7 +7,9 @@
 //! A layer whose count does not fit between `release_z` and the top of the
 //! container at once is charged as a stream: what fits is placed, the rest
 //! at the following checks as the first part falls clear, like a chute that
-//! keeps pouring. No new layer starts while one is still pouring.
+//! keeps pouring. No new layer starts while one is still pouring. The
+//! first `fill_layers` layers are charged once (an initial fill), the rest
+//! repeat.
 //! Must not: insert while ghost images exist; it asks for a list rebuild and
 //! inserts in the rebuild's `PreRebuild` stage.
 
@@ -79,6 +81,9 @@ pub struct ChargingEffect {
     pub max_layers: u64,
     /// First tag given to a charged layer; layer k gets `first_tag + k`.
     pub first_tag: u32,
+    /// The first this many `layers` are charged once each (an initial
+    /// fill); the rest repeat.
+    pub fill_layers: usize,
     rng: Pcg32,
     charged: u64,
     want: bool,
@@ -121,6 +126,7 @@ impl ChargingEffect {
             every: every.max(1),
             max_layers,
             first_tag,
+            fill_layers: 0,
             rng: Pcg32::new(seed, 0x6368_6172),
             charged: 0,
             want: false,
@@ -187,10 +193,22 @@ impl ChargingEffect {
         }
     }
 
+    /// Index into `layers` of the `n`-th charged layer (from 0): the fill
+    /// layers once, in order, then the others in a repeating cycle.
+    pub fn layer_index(&self, n: u64) -> usize {
+        let fill = self.fill_layers as u64;
+        if n < fill {
+            n as usize
+        } else {
+            let cycle = (self.layers.len() - self.fill_layers) as u64;
+            (fill + (n - fill) % cycle) as usize
+        }
+    }
+
     /// Starts the next layer of the cycle: its zones' boxes and counts
     /// become the pouring remainder, and as much as fits is placed now.
     fn start_layer(&mut self, world: &mut crate::world::World) {
-        let k = (self.charged % self.layers.len() as u64) as usize;
+        let k = self.layer_index(self.charged);
         self.pouring_layer = k;
         self.pouring_tag = self.first_tag + self.charged as u32;
         self.pouring.clear();
@@ -419,6 +437,7 @@ impl Effect for ChargingEffect {
             "layers_short_of_count": self.short_layers,
             "particles_still_pouring": self.pouring.iter().map(|p| p.left).sum::<usize>(),
             "max_layers": self.max_layers,
+            "fill_layers": self.fill_layers,
             "stock_line_m": finite_or_null(self.last_stock_line),
             "stock_level_m": self.stock_level,
             "stock_level_first_reached_s": finite_or_null(self.first_full),

@@ -1384,6 +1384,16 @@ fn build_charging(
             "needs at least one [[charging.layers]] entry",
         ));
     }
+    if c.fill_layers >= c.layers.len() {
+        return Err(ctx.err(
+            f("fill_layers"),
+            c.fill_layers,
+            format!(
+                "must be smaller than the number of [[charging.layers]] entries ({}): at least one layer must repeat after the fill",
+                c.layers.len()
+            ),
+        ));
+    }
     let mut layers = Vec::new();
     let mut r_hi: f64 = 0.0;
     for (k, l) in c.layers.iter().enumerate() {
@@ -1445,7 +1455,7 @@ fn build_charging(
         None => (0.0, r_hi),
     };
     let every = ((ctx.positive(&f("every"), c.every, "s")? / dt).round() as u64).max(1);
-    Ok(ChargingEffect::new(
+    let mut charging = ChargingEffect::new(
         layers,
         geometry,
         c.stock_level,
@@ -1456,7 +1466,9 @@ fn build_charging(
         c.max_layers,
         c.first_tag,
         spec.scene.seed,
-    ))
+    );
+    charging.fill_layers = c.fill_layers;
+    Ok(charging)
 }
 
 fn build_cohesive(

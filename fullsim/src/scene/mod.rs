@@ -80,7 +80,11 @@ pub struct ChargingSpec {
     /// Tag of the first charged layer; each further layer adds one.
     #[serde(default = "default_first_tag")]
     pub first_tag: u32,
-    /// The cycle of layers, repeated.
+    /// The first this many `layers` are charged once each, in order, before
+    /// the rest repeat (an initial fill).
+    #[serde(default)]
+    pub fill_layers: usize,
+    /// The fill layers, then the cycle of layers, repeated.
     pub layers: Vec<ChargeLayerSpec>,
 }
 
