@@ -178,12 +178,9 @@ fn sim(rolling: RollingModel, boundary: Boundary, clump_effect: bool) -> Simulat
         effects.push(Box::new(ClumpEffect));
     }
     if let Boundary::Periodic = boundary {
-        world.set_periodic();
+        world.set_periodic([Some((0.0, SIDE)), Some((0.0, SIDE)), None]);
         let cut = 2.0 * bed.max_radius + bed.skin;
-        effects.push(Box::new(PeriodicEffect::new(
-            [Some((0.0, SIDE)), Some((0.0, SIDE)), None],
-            cut,
-        )));
+        effects.push(Box::new(PeriodicEffect::new(cut)));
     }
     let settings = SimSettings {
         dt: bed.dt,

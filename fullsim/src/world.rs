@@ -73,9 +73,9 @@ pub struct World {
     /// Whether periodic image columns are kept (set once, before inserting).
     periodic: bool,
     /// The periodic range of each axis, `None` where the axis is not
-    /// periodic [m]: insertions during a run check their overlaps against
-    /// the images across the periodic faces too.
-    pub periodic_box: [Option<(f64, f64)>; 3],
+    /// periodic [m]: the periodic effect wraps and images across it, and
+    /// insertions during a run check their overlaps against the images too.
+    periodic_box: [Option<(f64, f64)>; 3],
 }
 
 impl World {
@@ -96,6 +96,11 @@ impl World {
             periodic: false,
             periodic_box: [None; 3],
         }
+    }
+
+    /// The periodic range of each axis (`None`: not periodic) [m].
+    pub fn periodic_box(&self) -> [Option<(f64, f64)>; 3] {
+        self.periodic_box
     }
 
     /// Whether periodic image columns are kept.
@@ -125,8 +130,12 @@ impl World {
         shifts
     }
 
-    /// Keeps periodic image columns from now on (call before inserting).
-    pub fn set_periodic(&mut self) {
+    /// Makes the axes with `Some((lo, hi))` periodic over that range [m]
+    /// and keeps periodic image columns from now on (call before
+    /// inserting). The periodic effect reads the box from here.
+    pub fn set_periodic(&mut self, axes: [Option<(f64, f64)>; 3]) {
+        debug_assert!(axes.iter().any(Option::is_some), "no periodic axis");
+        self.periodic_box = axes;
         self.periodic = true;
         self.images.resize(self.particles.len(), [0; 3]);
         self.body_images.resize(self.bodies.len(), [0; 3]);
@@ -372,7 +381,7 @@ mod periodic_tests {
         );
         let mut w = World::new(materials, WallSet::default(), Vec3::zeros(), 0.01);
         assert!(w.periodic_shifts().is_empty());
-        w.periodic_box = [Some((0.0, 2.0)), Some((-0.05, 0.05)), None];
+        w.set_periodic([Some((0.0, 2.0)), Some((-0.05, 0.05)), None]);
         let s = w.periodic_shifts();
         assert_eq!(s.len(), 8);
         assert!(s.contains(&Vec3::new(2.0, -0.1, 0.0)));

@@ -521,13 +521,10 @@ fn straddling_clump_world(sphere_first: bool, gap: f64) -> (Simulation, u64, usi
     if !sphere_first {
         sid = add_sphere(&mut world);
     }
-    world.set_periodic();
+    world.set_periodic([Some((0.0, len)), None, None]);
     let effects: Vec<Box<dyn Effect>> = vec![
         Box::new(ClumpEffect),
-        Box::new(PeriodicEffect::new(
-            [Some((0.0, len)), None, None],
-            2.0 * r + skin,
-        )),
+        Box::new(PeriodicEffect::new(2.0 * r + skin)),
     ];
     let sim = Simulation::new(world, settings(1e-6, skin, 1), effects).unwrap();
     (sim, sid, body)
@@ -1248,12 +1245,9 @@ fn pair_crossing_a_periodic_face_keeps_its_history() {
             r,
         );
         let b = ball(&mut world, b_pos, drift, r);
-        world.set_periodic();
+        world.set_periodic([Some((0.0, len)), None, None]);
         let skin = 0.001;
-        let effects: Vec<Box<dyn Effect>> = vec![Box::new(PeriodicEffect::new(
-            [Some((0.0, len)), None, None],
-            2.0 * r + 0.02,
-        ))];
+        let effects: Vec<Box<dyn Effect>> = vec![Box::new(PeriodicEffect::new(2.0 * r + 0.02))];
         // Across the face: rebuilt, wrapped and reordered at every step.
         // Inside the box: a skin so wide that the first list serves the run.
         let s = if shift == 0.0 {

@@ -190,7 +190,7 @@ fn fixed_bed_force_balance_and_ergun() {
         Vec3::new(0.0, 0.0, -9.81),
         0.5 * d,
     );
-    world.set_periodic();
+    world.set_periodic([Some((0.0, 0.09)), Some((0.0, 0.09)), None]);
     let basis = [
         [0.0, 0.0, 0.0],
         [0.5, 0.5, 0.0],

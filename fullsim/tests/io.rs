@@ -227,7 +227,7 @@ fn build_world(bed: Bed) -> World {
         );
     }
     if bed.periodic_x {
-        w.set_periodic();
+        w.set_periodic([Some((0.0, BOX)), None, None]);
     }
     w
 }
@@ -240,10 +240,7 @@ fn build(bed: Bed, settings: SimSettings) -> Simulation {
     }
     if bed.periodic_x {
         let cut = 2.0 * MAX_RADIUS + settings.skin;
-        effects.push(Box::new(PeriodicEffect::new(
-            [Some((0.0, BOX)), None, None],
-            cut,
-        )));
+        effects.push(Box::new(PeriodicEffect::new(cut)));
     }
     if bed.with_tracker {
         effects.push(Box::new(Tracker::default()));

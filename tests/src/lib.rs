@@ -150,16 +150,9 @@ pub fn with_effects(b: &mut BuiltScene, extra: Vec<Box<dyn Effect>>) -> Simulati
         b.sim.world.max_radius,
     );
     let world = std::mem::replace(&mut b.sim.world, placeholder);
-    let p = &b.spec.periodic;
-    let axes = [
-        p.x.map(|[l, h]| (l, h)),
-        p.y.map(|[l, h]| (l, h)),
-        p.z.map(|[l, h]| (l, h)),
-    ];
     let mut effects: Vec<Box<dyn Effect>> = Vec::new();
-    if axes.iter().any(Option::is_some) {
+    if world.periodic_box().iter().any(Option::is_some) {
         effects.push(Box::new(PeriodicEffect::new(
-            axes,
             2.0 * world.max_radius + settings.skin,
         )));
     }

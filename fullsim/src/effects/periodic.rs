@@ -1,10 +1,11 @@
 //! Periodic boundaries as an effect: wrapping, ghost images, force folding.
 //!
-//! Owns: the periodic axes and box, wrapping owned spheres and bodies back
+//! Owns: wrapping owned spheres and bodies back
 //! into the box at rebuilds (counting wraps in the image columns), creating
 //! ghost images of spheres near a periodic face, keeping ghosts' kinematics
 //! equal to their sources', and folding ghost forces back onto sources.
-//! Must not: exist in a scene without periodic axes.
+//! Must not: keep its own copy of the periodic box (the world's
+//! `periodic_box` is the one), or exist in a scene without periodic axes.
 //!
 //! NOTE: ghosts (not the minimum-image rule) make a box thinner than two
 //! interaction ranges work: a sphere may touch another and that other's image
@@ -14,11 +15,9 @@ use super::{Anomaly, Effect, Stage, StepContext};
 use crate::Vec3;
 use crate::particles::NO_BODY;
 
-/// Periodic axes and their extent.
+/// Periodic boundaries over the world's `periodic_box`.
 #[derive(Clone, Debug)]
 pub struct PeriodicEffect {
-    /// `Some((lo, hi))` for a periodic axis [m].
-    pub axes: [Option<(f64, f64)>; 3],
     /// Distance from a face within which a sphere gets a ghost [m]: at least
     /// the largest pair interaction range (two radii plus the skin).
     pub cut: f64,
@@ -26,27 +25,23 @@ pub struct PeriodicEffect {
 }
 
 impl PeriodicEffect {
-    pub fn new(axes: [Option<(f64, f64)>; 3], cut: f64) -> Self {
+    pub fn new(cut: f64) -> Self {
         PeriodicEffect {
-            axes,
             cut,
             shifts: Vec::new(),
         }
     }
 
-    fn length(&self, a: usize) -> f64 {
-        self.axes[a].map_or(0.0, |(lo, hi)| hi - lo)
-    }
-
     fn wrap(&self, ctx: &mut StepContext) {
         let w = &mut *ctx.world;
+        let axes = w.periodic_box();
         let p = &mut w.particles;
         for i in 0..p.owned() {
             if p.body[i] != NO_BODY {
                 continue;
             }
             for a in 0..3 {
-                if let Some((lo, hi)) = self.axes[a] {
+                if let Some((lo, hi)) = axes[a] {
                     let l = hi - lo;
                     let k = ((p.pos[i][a] - lo) / l).floor();
                     if k != 0.0 {
@@ -59,7 +54,7 @@ impl PeriodicEffect {
         let mut moved = false;
         for b in 0..w.bodies.len() {
             for a in 0..3 {
-                if let Some((lo, hi)) = self.axes[a] {
+                if let Some((lo, hi)) = axes[a] {
                     let l = hi - lo;
                     let k = ((w.bodies.pos[b][a] - lo) / l).floor();
                     if k != 0.0 {
@@ -83,15 +78,17 @@ impl PeriodicEffect {
 
     fn make_ghosts(&mut self, ctx: &mut StepContext) {
         let w = &mut *ctx.world;
+        let axes = w.periodic_box();
+        let length = |a: usize| axes[a].map_or(0.0, |(lo, hi)| hi - lo);
         self.shifts.clear();
         let owned = w.particles.owned();
-        let periodic: Vec<usize> = (0..3).filter(|&a| self.axes[a].is_some()).collect();
+        let periodic: Vec<usize> = (0..3).filter(|&a| axes[a].is_some()).collect();
         // Clump members may sit outside the box (only bodies are wrapped):
         // widen the ghost band by how far any sphere is out, so a sphere
         // facing such a member's image still gets its ghost.
         let mut out = [0.0f64; 3];
         for &a in &periodic {
-            let (lo, hi) = self.axes[a].unwrap_or((0.0, 0.0));
+            let (lo, hi) = axes[a].unwrap_or((0.0, 0.0));
             for x in w.particles.pos[..owned].iter().map(|p| p[a]) {
                 out[a] = out[a].max(lo - x).max(x - hi);
             }
@@ -108,7 +105,7 @@ impl PeriodicEffect {
                     t /= 3;
                     code[a] = s;
                     if s != 0 {
-                        let (lo, hi) = self.axes[a].unwrap_or((0.0, 0.0));
+                        let (lo, hi) = axes[a].unwrap_or((0.0, 0.0));
                         let x = w.particles.pos[i][a];
                         ok &= if s > 0 {
                             x < lo + self.cut + out[a]
@@ -121,9 +118,9 @@ impl PeriodicEffect {
                     continue;
                 }
                 let shift = Vec3::new(
-                    code[0] as f64 * self.length(0),
-                    code[1] as f64 * self.length(1),
-                    code[2] as f64 * self.length(2),
+                    code[0] as f64 * length(0),
+                    code[1] as f64 * length(1),
+                    code[2] as f64 * length(2),
                 );
                 w.particles.push_ghost(i, shift);
                 w.ghost_src.push(i as u32);

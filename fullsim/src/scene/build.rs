@@ -209,8 +209,7 @@ pub fn build_scene(
     let periodic = axes.iter().any(Option::is_some);
     if periodic {
         // Image columns exist only with periodic boundaries.
-        world.set_periodic();
-        world.periodic_box = axes;
+        world.set_periodic(axes);
     }
 
     let mut rng = Pcg32::new(spec.scene.seed, 0x686f_6f67);
@@ -245,7 +244,7 @@ pub fn build_scene(
         effects.push(Box::new(ClumpEffect));
     }
     if periodic {
-        effects.push(Box::new(PeriodicEffect::new(axes, cut)));
+        effects.push(Box::new(PeriodicEffect::new(cut)));
     }
     if !spec.sinks.is_empty() {
         effects.push(Box::new(build_sinks(&ctx, &spec, derived0.dt)?));
