@@ -151,7 +151,7 @@ pub fn with_effects(b: &mut BuiltScene, extra: Vec<Box<dyn Effect>>) -> Simulati
     );
     let world = std::mem::replace(&mut b.sim.world, placeholder);
     let mut effects: Vec<Box<dyn Effect>> = Vec::new();
-    if world.periodic_box().iter().any(Option::is_some) {
+    if world.periodic() {
         effects.push(Box::new(PeriodicEffect::new(
             2.0 * world.max_radius + settings.skin,
         )));

@@ -195,7 +195,7 @@ impl ChargingEffect {
 
     /// Index into `layers` of the `n`-th charged layer (from 0): the fill
     /// layers once, in order, then the others in a repeating cycle.
-    pub fn layer_index(&self, n: u64) -> usize {
+    fn layer_index(&self, n: u64) -> usize {
         let fill = self.fill_layers as u64;
         if n < fill {
             n as usize

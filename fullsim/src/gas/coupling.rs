@@ -49,6 +49,16 @@ pub enum ClumpDrag {
     Body,
 }
 
+impl ClumpDrag {
+    /// The scene's and the summary's name of the mode (`gas.clump_drag`).
+    pub fn name(self) -> &'static str {
+        match self {
+            ClumpDrag::Members => "members",
+            ClumpDrag::Body => "body",
+        }
+    }
+}
+
 /// Per-sphere coupling data (owned spheres, in the world's current order).
 #[derive(Clone, Debug, Default)]
 pub struct Coupling {

@@ -290,7 +290,7 @@ impl Effect for GasEffect {
             "outflow_kg_per_s": self.solver.outflow(),
             "inlets": self.inlets.iter().map(|i| serde_json::json!({"name": i.name, "superficial_velocity_m_per_s": i.velocity, "area_m2": i.area})).collect::<Vec<_>>(),
             "porosity_min": self.cparams.porosity_min,
-            "clump_drag": match self.cparams.clump_drag { ClumpDrag::Members => "members", ClumpDrag::Body => "body" },
+            "clump_drag": self.cparams.clump_drag.name(),
             "clamped_cells": self.coupling.clamped_cells,
             "unmapped_spheres": self.coupling.stencils.unmapped,
             "solid_volume_relative_error": self.volume_error,
