@@ -38,7 +38,7 @@ pub fn run(scene: Option<&Path>, threads: usize, phases: &[u64]) -> Result<(), S
             secs,
             n as f64 * steps as f64 / secs / 1e6,
             built.sim.rebuilds - rebuilds0,
-            built.sim.stats.pair_contacts + built.sim.stats.wall_contacts,
+            built.sim.stats().pair_contacts + built.sim.stats().wall_contacts,
             built.sim.world.kinetic_energy()
         );
         print_phase_split(&before, &built.sim.timers.entries);

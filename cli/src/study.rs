@@ -314,7 +314,7 @@ fn run_one(spec: SceneFile, file: &str, dir: &Path, threads: usize, knob: Knob) 
             return out;
         }
         done += n;
-        out.max_overlap = out.max_overlap.max(sim.stats.max_overlap_ratio);
+        out.max_overlap = out.max_overlap.max(sim.stats().max_overlap_ratio);
         if sim.clock.time >= window_start {
             ke_sum += sim.world.kinetic_energy();
             ke_n += 1;

@@ -122,7 +122,7 @@ fn bed() -> &'static Bed {
             b.sim.clock.time,
             t.elapsed().as_secs_f64(),
             b.sim.world.kinetic_energy(),
-            b.sim.stats.pair_contacts
+            b.sim.stats().pair_contacts
         );
         let w = b.sim.world;
         Bed {

@@ -8,7 +8,7 @@
 
 use crate::particles::MaterialId;
 use hoogoven_core::contact::{
-    HertzMindlinParams, NormalForceLimit, damping_ratio_from_restitution, effective_shear_modulus,
+    HertzMindlinParams, NormalForceLimit, PairConstants, damping_ratio_from_restitution, effective_shear_modulus,
     effective_youngs_modulus, youngs_modulus,
 };
 
@@ -55,6 +55,8 @@ pub struct PairParams {
 pub struct MaterialTable {
     pub materials: Vec<Material>,
     pairs: Vec<PairParams>,
+    /// The contact kernel's constants of every pair, same layout as `pairs`.
+    constants: Vec<PairConstants>,
     interactions: Vec<Interaction>,
 }
 
@@ -88,9 +90,14 @@ impl MaterialTable {
                 interactions.push(it);
             }
         }
+        let constants = pairs
+            .iter()
+            .map(|p| PairConstants::new(&p.hm, p.mu_r))
+            .collect();
         MaterialTable {
             materials,
             pairs,
+            constants,
             interactions,
         }
     }
@@ -107,6 +114,12 @@ impl MaterialTable {
     #[inline]
     pub fn pair(&self, a: MaterialId, b: MaterialId) -> &PairParams {
         &self.pairs[a.0 as usize * self.materials.len() + b.0 as usize]
+    }
+
+    /// The contact kernel's constants of the pair (a, b) [symmetric].
+    #[inline]
+    pub fn constants(&self, a: MaterialId, b: MaterialId) -> &PairConstants {
+        &self.constants[a.0 as usize * self.materials.len() + b.0 as usize]
     }
 
     /// Scene-level coefficients of the pair (a, b).

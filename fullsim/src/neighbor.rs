@@ -1,10 +1,11 @@
-//! Neighbor search: linked cells, the half Verlet list with a skin, its
-//! transpose, and the locality ordering of spheres.
+//! Neighbor search: linked cells, the Verlet list with a skin in slab
+//! order, and the locality ordering of spheres.
 //!
 //! Owns: binning spheres into cells of at least the largest interaction
-//! range, building the list of candidate pairs (i < j, or an owned sphere and
-//! a ghost image of a sphere with a higher index), excluding pairs of one
-//! body, and the Morton order used to renumber spheres at rebuilds.
+//! range, the slabs of the force pass, building the list of candidate pairs
+//! (each once, in the row of its first member in slab order), excluding
+//! pairs of one body, and the Morton order used to renumber spheres at
+//! rebuilds.
 //! Must not: compute forces or touch history (the contact set carries
 //! history across rebuilds).
 
@@ -145,15 +146,79 @@ pub fn bounding_box(points: &[Vec3]) -> (Vec3, Vec3) {
     (lo, hi)
 }
 
-/// Half neighbor list in compressed rows: the candidates of owned sphere `i`
-/// are `nbr[start[i]..start[i+1]]`; `rev` is its transpose (for every sphere,
-/// owned or ghost, the slots that name it as `j`).
+/// The slabs of the force pass: the domain cut across its longest axis
+/// into slabs at least one interaction range wide, so that every candidate
+/// pair joins spheres of one slab or of two neighbouring slabs.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Slabs {
+    /// Axis the slabs are cut across (0, 1, 2).
+    pub axis: usize,
+    origin: f64,
+    inv_width: f64,
+    /// Number of slabs (>= 1).
+    pub count: usize,
+}
+
+impl Slabs {
+    /// Slabs over the bounding box of `points`, each at least `range` [m]
+    /// wide. Depends only on the points, never on the thread count.
+    pub fn new(points: &[Vec3], range: f64) -> Self {
+        if points.is_empty() {
+            return Slabs {
+                count: 1,
+                ..Default::default()
+            };
+        }
+        let (lo, hi) = bounding_box(points);
+        let ext = hi - lo;
+        let axis = if ext.x >= ext.y && ext.x >= ext.z {
+            0
+        } else if ext.y >= ext.z {
+            1
+        } else {
+            2
+        };
+        let count = ((ext[axis] / range.max(1e-12)).floor() as usize).clamp(1, 1 << 20);
+        Slabs {
+            axis,
+            origin: lo[axis],
+            inv_width: count as f64 / ext[axis].max(1e-300),
+            count,
+        }
+    }
+
+    /// Slab of a point (points outside the box go to the end slabs).
+    #[inline]
+    pub fn of(&self, p: &Vec3) -> u32 {
+        let f = (p[self.axis] - self.origin) * self.inv_width;
+        if f <= 0.0 {
+            0
+        } else {
+            (f as usize).min(self.count - 1) as u32
+        }
+    }
+}
+
+/// Neighbor list in compressed rows, one row per sphere (owned and ghost),
+/// the rows laid out slab by slab (and by index within a slab), so that a
+/// slab's slots are one contiguous range. Each pair is listed once, in the
+/// row of the member that comes first in slab order (slab, then index): a
+/// row writes only to spheres of its own slab and of the next one, and the
+/// force pass can process even slabs, then odd slabs, in parallel without
+/// two threads writing one sphere.
 #[derive(Clone, Debug, Default)]
 pub struct NeighborList {
+    /// Slots of row position `r`: `nbr[start[r]..start[r+1]]`.
     pub start: Vec<u32>,
     pub nbr: Vec<u32>,
-    pub rev_start: Vec<u32>,
-    pub rev_slot: Vec<u32>,
+    /// The slabs the list was built for.
+    pub slabs: Slabs,
+    /// Sphere of each row position (slab by slab, increasing index within).
+    pub slab_rows: Vec<u32>,
+    /// Row positions of slab `s`: `slab_start[s]..slab_start[s+1]`.
+    pub slab_start: Vec<u32>,
+    /// Row position of each sphere.
+    pub row_of: Vec<u32>,
 }
 
 impl NeighborList {
@@ -161,58 +226,113 @@ impl NeighborList {
         self.nbr.len()
     }
 
-    /// Candidate slots of owned sphere `i`.
-    #[inline]
-    pub fn range(&self, i: usize) -> core::ops::Range<usize> {
-        self.start[i] as usize..self.start[i + 1] as usize
+    /// Number of rows (spheres, owned and ghost, when the list was built).
+    pub fn rows(&self) -> usize {
+        self.row_of.len()
     }
 
-    /// Slots naming sphere `j` as the second member.
+    /// Candidate slots of sphere `a`.
     #[inline]
-    pub fn rev_range(&self, j: usize) -> core::ops::Range<usize> {
-        self.rev_start[j] as usize..self.rev_start[j + 1] as usize
+    pub fn range(&self, a: usize) -> core::ops::Range<usize> {
+        let r = self.row_of[a] as usize;
+        self.start[r] as usize..self.start[r + 1] as usize
+    }
+
+    /// Row positions of slab `s`.
+    #[inline]
+    pub fn slab(&self, s: usize) -> core::ops::Range<usize> {
+        self.slab_start[s] as usize..self.slab_start[s + 1] as usize
     }
 }
 
-/// Builds the half list. A pair is a candidate when the gap between the
-/// spheres is below `skin` [m]. `ghost_src[g]` is the owned source of ghost
-/// `owned + g`; a ghost pairs with owned sphere `i` only when `i < src`, so
-/// each physical pair through a periodic face appears once.
+/// Builds the list. A pair is a candidate when the gap between the spheres
+/// is below `skin` [m] and they are not members of one body. Owned spheres
+/// pair with each other; `ghost_src[g]` is the owned source of ghost
+/// `owned + g`, and a ghost pairs with owned sphere `i` only when
+/// `i < src`, so each physical pair through a periodic face appears once.
 pub fn build_neighbor_list(
     particles: &ParticleSet,
     ghost_src: &[u32],
     skin: f64,
     max_radius: f64,
 ) -> NeighborList {
+    let mut list = NeighborList::default();
+    rebuild_neighbor_list(&mut list, particles, ghost_src, skin, max_radius);
+    list
+}
+
+/// [`build_neighbor_list`] into an existing list, reusing its buffers.
+pub fn rebuild_neighbor_list(
+    list: &mut NeighborList,
+    particles: &ParticleSet,
+    ghost_src: &[u32],
+    skin: f64,
+    max_radius: f64,
+) {
     let owned = particles.owned();
     let total = particles.len();
-    let grid = CellGrid::build(&particles.pos, 2.0 * max_radius + skin);
+    let range = 2.0 * max_radius + skin;
+    let grid = CellGrid::build(&particles.pos, range);
+    let slabs = Slabs::new(&particles.pos, range);
     let pos = &particles.pos;
     let radius = &particles.radius;
     let body = &particles.body;
+    let slab: Vec<u32> = pos.par_iter().with_min_len(4096).map(|p| slabs.of(p)).collect();
+    // Row positions: a counting sort on the slab, index order within.
+    list.slabs = slabs;
+    list.slab_start.clear();
+    list.slab_start.resize(slabs.count + 1, 0);
+    for &s in &slab {
+        list.slab_start[s as usize + 1] += 1;
+    }
+    for s in 0..slabs.count {
+        list.slab_start[s + 1] += list.slab_start[s];
+    }
+    list.slab_rows.clear();
+    list.slab_rows.resize(total, 0);
+    list.row_of.clear();
+    list.row_of.resize(total, 0);
+    let mut fill: Vec<u32> = list.slab_start[..slabs.count].to_vec();
+    for (a, &s) in slab.iter().enumerate() {
+        let r = fill[s as usize];
+        list.slab_rows[r as usize] = a as u32;
+        list.row_of[a] = r;
+        fill[s as usize] += 1;
+    }
+    let src = |a: usize| if a < owned { a } else { ghost_src[a - owned] as usize };
+    let rows = &list.slab_rows;
     const BLOCK: usize = 1024;
-    let blocks: Vec<(Vec<u32>, Vec<u32>)> = (0..owned.div_ceil(BLOCK))
+    let blocks: Vec<(Vec<u32>, Vec<u32>)> = (0..total.div_ceil(BLOCK))
         .into_par_iter()
-        .map(|b| {
-            let lo = b * BLOCK;
-            let hi = (lo + BLOCK).min(owned);
+        .map(|blk| {
+            let lo = blk * BLOCK;
+            let hi = (lo + BLOCK).min(total);
             let mut counts = Vec::with_capacity(hi - lo);
             let mut nbr = Vec::with_capacity((hi - lo) * 8);
-            for i in lo..hi {
+            for &a in &rows[lo..hi] {
+                let a = a as usize;
                 let before = nbr.len();
-                let (xi, ri, bi) = (pos[i], radius[i], body[i]);
-                grid.for_each_near(&xi, |j| {
-                    let ju = j as usize;
-                    let keep = if ju < owned {
-                        ju > i
-                    } else {
-                        (i as u32) < ghost_src[ju - owned]
+                let (xa, ra, ba, sa) = (pos[a], radius[a], body[a], slab[a]);
+                let (a_ghost, a_src) = (a >= owned, src(a));
+                grid.for_each_near(&xa, |j| {
+                    let b = j as usize;
+                    // Which pairs exist: owned-owned, and owned-ghost when
+                    // the owned index is below the ghost's source.
+                    let exists = match (a_ghost, b >= owned) {
+                        (false, false) => b != a,
+                        (false, true) => a < src(b),
+                        (true, false) => b < a_src,
+                        (true, true) => false,
                     };
-                    if !keep || (bi != NO_BODY && body[ju] == bi) {
+                    // Listed in the row that comes first in slab order.
+                    if !exists || (slab[b], j) < (sa, a as u32) {
                         return;
                     }
-                    let reach = ri + radius[ju] + skin;
-                    if (pos[ju] - xi).norm_squared() < reach * reach {
+                    if ba != NO_BODY && body[b] == ba {
+                        return;
+                    }
+                    let reach = ra + radius[b] + skin;
+                    if (pos[b] - xa).norm_squared() < reach * reach {
                         nbr.push(j);
                     }
                 });
@@ -224,55 +344,34 @@ pub fn build_neighbor_list(
             (counts, nbr)
         })
         .collect();
-    let mut start = Vec::with_capacity(owned + 1);
-    start.push(0u32);
-    let mut nbr = Vec::with_capacity(blocks.iter().map(|b| b.1.len()).sum());
-    for (counts, list) in blocks {
+    list.start.clear();
+    list.start.reserve(total + 1);
+    list.start.push(0u32);
+    list.nbr.clear();
+    list.nbr.reserve(blocks.iter().map(|b| b.1.len()).sum());
+    for (counts, l) in blocks {
         for c in counts {
-            start.push(start.last().unwrap() + c);
+            list.start.push(list.start.last().unwrap() + c);
         }
-        nbr.extend_from_slice(&list);
-    }
-    let (rev_start, rev_slot) = transpose(&nbr, total);
-    NeighborList {
-        start,
-        nbr,
-        rev_start,
-        rev_slot,
+        list.nbr.extend_from_slice(&l);
     }
 }
 
-/// Transpose of a list of second members: for each of `n` spheres, the slots
-/// naming it, in increasing slot order.
-fn transpose(nbr: &[u32], n: usize) -> (Vec<u32>, Vec<u32>) {
-    let mut start = vec![0u32; n + 1];
-    for &j in nbr {
-        start[j as usize + 1] += 1;
-    }
-    for j in 0..n {
-        start[j + 1] += start[j];
-    }
-    let mut fill = start.clone();
-    let mut slots = vec![0u32; nbr.len()];
-    for (k, &j) in nbr.iter().enumerate() {
-        slots[fill[j as usize] as usize] = k as u32;
-        fill[j as usize] += 1;
-    }
-    (start, slots)
-}
-
-/// Order of `points` along a Morton (Z-order) curve over cells of edge
-/// `cell` [m]: `order[k]` is the old index of the point that goes to `k`.
+/// Order of `points` slab by slab ([`Slabs`] of edge `cell` [m], the force
+/// pass's), along a Morton (Z-order) curve over cells of edge `cell` within
+/// each slab: `order[k]` is the old index of the point that goes to `k`.
 /// Ties keep their old order, so the result is deterministic.
 pub fn morton_order(points: &[Vec3], cell: f64) -> Vec<u32> {
     let (lo, _) = bounding_box(points);
+    let slabs = Slabs::new(points, cell);
     let inv = 1.0 / cell.max(1e-12);
-    let mut keyed: Vec<(u64, u32)> = points
+    let mut keyed: Vec<(u32, u64, u32)> = points
         .iter()
         .enumerate()
         .map(|(i, p)| {
             let c = |v: f64, l: f64| (((v - l) * inv).max(0.0) as u64).min((1 << 21) - 1);
             (
+                slabs.of(p),
                 interleave3(c(p.x, lo.x))
                     | interleave3(c(p.y, lo.y)) << 1
                     | interleave3(c(p.z, lo.z)) << 2,
@@ -281,7 +380,7 @@ pub fn morton_order(points: &[Vec3], cell: f64) -> Vec<u32> {
         })
         .collect();
     keyed.sort_unstable();
-    keyed.into_iter().map(|(_, i)| i).collect()
+    keyed.into_iter().map(|(_, _, i)| i).collect()
 }
 
 /// Spreads the low 21 bits of `v` to every third bit.

@@ -7,9 +7,9 @@
 //! Must not: parse scenes or write files (see `scene` and `io`).
 
 use crate::Vec3;
-use crate::contacts::{ContactSet, HistoryMap};
+use crate::contacts::{CarriedHistory, ContactSet, HistoryMap};
 use crate::effects::{Anomaly, Clock, Effect, Stage, StepContext};
-use crate::force::{ContactStats, ForceInputs, RollingModel, contact_forces};
+use crate::force::{ContactStats, ForceInputs, RollingModel, contact_forces, contact_stats};
 use crate::integrate;
 use crate::neighbor::{max_displacement_sq, morton_order};
 use crate::world::World;
@@ -89,7 +89,6 @@ pub struct Simulation {
     primed: bool,
     /// History handed in by a restore, used by the next rebuild.
     carried_history: Option<HistoryMap>,
-    pub stats: ContactStats,
     pub timers: Timers,
     pub anomalies: Vec<Anomaly>,
     /// Constant-torque rolling limit per sphere (scratch of the force pass;
@@ -136,7 +135,6 @@ impl Simulation {
             force_rebuild: true,
             primed: false,
             carried_history: None,
-            stats: ContactStats::default(),
             timers: Timers::default(),
             anomalies: Vec::new(),
             rolling_limit: Vec::new(),
@@ -254,7 +252,7 @@ impl Simulation {
         if self.contacts.with_limit {
             limit.resize(self.world.particles.len(), 0.0);
         }
-        self.stats = contact_forces(
+        contact_forces(
             &inp,
             &mut self.contacts,
             &mut force,
@@ -284,24 +282,47 @@ impl Simulation {
         Ok(())
     }
 
+    /// Contact statistics of the current state (a pass over the lists;
+    /// read them at output steps).
+    pub fn stats(&self) -> ContactStats {
+        contact_stats(
+            &self.world.particles,
+            &self.world.walls,
+            &self.world.materials,
+            &self.contacts,
+        )
+    }
+
     /// Rebuilds every list: carries history by identity, applies pending
     /// changes, wraps and reorders, makes ghosts, and rebuilds the lists.
     /// `history` replaces the carried history (restart).
     fn rebuild(&mut self, history: Option<HistoryMap>) -> Result<(), Anomaly> {
         let t = Instant::now();
-        let hist = history
-            .or_else(|| self.carried_history.take())
-            .unwrap_or_else(|| {
-                if self.contacts.list.start.is_empty() {
-                    HistoryMap::default()
-                } else {
-                    self.contacts
-                        .history(&self.world.particles, &self.world.images)
-                }
-            });
+        // The live history by row of the spheres as they are now; `old_of`
+        // follows every sphere from here to its index after the rebuild.
+        let carried = match history.or_else(|| self.carried_history.take()) {
+            Some(map) => {
+                self.world.clear_ghosts();
+                CarriedHistory::from_map(&map, &self.world.particles)
+            }
+            None if self.contacts.list.rows() == 0 => CarriedHistory::default(),
+            None => self.contacts.carry(
+                &self.world.particles,
+                &self.world.ghost_src,
+                &self.world.images,
+            ),
+        };
         self.world.clear_ghosts();
         let before = self.world.particles.owned();
+        let mut old_of: Vec<u32> = (0..before as u32).collect();
         if let Some(map) = self.world.apply_pending() {
+            let mut next = vec![u32::MAX; self.world.particles.owned()];
+            for (o, &now) in map.iter().enumerate() {
+                if now != u32::MAX {
+                    next[now as usize] = old_of[o];
+                }
+            }
+            old_of = next;
             for e in &mut self.effects {
                 e.on_retain(&map);
             }
@@ -316,6 +337,7 @@ impl Simulation {
                 e.on_insert(n1, n2 - n1);
             }
         }
+        old_of.resize(n2, u32::MAX);
         let t = Instant::now();
         if self.settings.sort_every > 0 && self.rebuilds % self.settings.sort_every == 0 {
             let owned = self.world.particles.owned();
@@ -327,6 +349,7 @@ impl Simulation {
             for e in &mut self.effects {
                 e.on_permute(&order);
             }
+            old_of = order.iter().map(|&c| old_of[c as usize]).collect();
         }
         self.timers.add("neighbor", t.elapsed());
         self.run_stage(Stage::MakeGhosts)?;
@@ -339,7 +362,8 @@ impl Simulation {
             &self.world.images,
             self.settings.skin,
             self.world.max_radius,
-            &hist,
+            &carried,
+            &old_of,
         );
         let owned = self.world.particles.owned();
         self.ref_pos.clear();

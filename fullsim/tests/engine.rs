@@ -703,7 +703,7 @@ fn same_bits_for_one_and_two_threads() {
             b.sim.world.particles.id, order_after_first,
             "no reorder changed the dense order"
         );
-        (snapshots, b.sim.rebuilds, b.sim.stats.pair_contacts)
+        (snapshots, b.sim.rebuilds, b.sim.stats().pair_contacts)
     };
     let one = run(1);
     let two = run(2);
@@ -1197,7 +1197,7 @@ fn periodic_box_conserves_momentum() {
     let mut worst = 0.0f64;
     for _ in 0..80 {
         b.sim.run_steps(50).unwrap();
-        contacts += b.sim.stats.pair_contacts;
+        contacts += b.sim.stats().pair_contacts;
         let (p, _) = momentum(&b.sim);
         worst = worst.max((p - p0).norm() / scale);
     }

@@ -461,8 +461,8 @@ fn resume_check(
         }
     }
     let stats = (
-        straight.stats.pair_contacts,
-        straight.stats.wall_contacts,
+        straight.stats().pair_contacts,
+        straight.stats().wall_contacts,
         straight.rebuilds,
     );
     eprintln!(

@@ -430,7 +430,7 @@ pub fn watch(
     let total = |sim: &Simulation| {
         let e = energies(&sim.world);
         (
-            e.kinetic + e.potential + sim.stats.elastic_energy,
+            e.kinetic + e.potential + sim.stats().elastic_energy,
             e.kinetic,
         )
     };
@@ -455,7 +455,7 @@ pub fn watch(
         w.total_end = t;
         w.kinetic_max = w.kinetic_max.max(k);
         w.kinetic_end = k;
-        w.overlap_max = w.overlap_max.max(sim.stats.max_overlap_ratio);
+        w.overlap_max = w.overlap_max.max(sim.stats().max_overlap_ratio);
         let b = &sim.world.bodies;
         for q in &b.quat {
             w.quat_error_max = w.quat_error_max.max((q.quaternion().norm() - 1.0).abs());

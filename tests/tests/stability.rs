@@ -500,7 +500,7 @@ fn crowded_insertion_relaxes_without_explosion() {
         "speed {:.3} m/s above {v_bound:.3} m/s",
         w.speed_max
     );
-    let end_overlap = b.sim.stats.max_overlap_ratio;
+    let end_overlap = b.sim.stats().max_overlap_ratio;
     assert!(end_overlap < 0.01, "not relaxed: overlap {end_overlap:.3e}");
     assert!(
         w.kinetic_end < 0.01 * u0,

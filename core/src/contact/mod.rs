@@ -7,10 +7,12 @@
 
 pub mod effective;
 pub mod hertz;
+pub mod kernel;
 pub mod rolling;
 pub mod timescale;
 
 pub use effective::*;
 pub use hertz::*;
+pub use kernel::*;
 pub use rolling::*;
 pub use timescale::*;

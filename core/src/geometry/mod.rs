@@ -23,7 +23,7 @@ pub use sphere_triangle::*;
 use crate::Vec3;
 
 /// Contact of a sphere with a wall (plane, triangle or profile segment).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct WallContact {
     /// Unit normal from the sphere centre towards the wall [-]; the wall
     /// pushes the sphere along `-normal`.

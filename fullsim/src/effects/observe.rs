@@ -70,38 +70,43 @@ pub const FORCE_BIN_MIN: f64 = 1e-4;
 pub const FORCE_BINS_PER_DECADE: usize = 4;
 pub const FORCE_BINS: usize = 36;
 
-/// Compressive force of every owned sphere [N]: the sum of normal contact
-/// force magnitudes on it (pairs from the last force pass, walls as the
-/// elastic Hertz force of the deepest contact per wall).
+/// Compressive force of every owned sphere [N]: the sum of the elastic
+/// normal force magnitudes of its contacts touching in the last force pass
+/// (pairs, and the deepest contact per wall). A resting contact carries
+/// exactly its elastic force (the dashpot carries nothing at rest).
 pub fn sphere_compressive_forces(world: &World, contacts: &ContactSet) -> Vec<f64> {
     let p = &world.particles;
     let owned = p.owned();
     let mut f = vec![0.0; owned];
     let list = &contacts.list;
-    if list.start.len() == owned + 1 {
-        for i in 0..owned {
-            for slot in list.range(i) {
+    let rows = list.rows();
+    if rows == p.len() {
+        let src = |a: usize| {
+            if a < owned {
+                a
+            } else {
+                world.ghost_src[a - owned] as usize
+            }
+        };
+        for a in 0..rows {
+            for slot in list.range(a) {
                 if contacts.active.get(slot).copied().unwrap_or(0) == 0 {
                     continue;
                 }
-                let j = list.nbr[slot] as usize;
-                let d = p.pos[j] - p.pos[i];
-                let n = d.norm();
-                if n <= 0.0 {
+                let b = list.nbr[slot] as usize;
+                let rsum = p.radius[a] + p.radius[b];
+                let overlap = rsum - (p.pos[b] - p.pos[a]).norm();
+                if overlap <= 0.0 {
                     continue;
                 }
-                let fnorm = (contacts.force_j[slot].dot(&d) / n).abs();
-                f[i] += fnorm;
-                let oj = if j < owned {
-                    j
-                } else {
-                    world.ghost_src[j - owned] as usize
-                };
-                f[oj] += fnorm;
+                let e = world.materials.pair(p.material[a], p.material[b]).hm.e_star;
+                let fnorm = hertz_normal_force(e, p.radius[a] * p.radius[b] / rsum, overlap);
+                f[src(a)] += fnorm;
+                f[src(b)] += fnorm;
             }
         }
     }
-    if contacts.wall_start.len() == owned + 1 {
+    if rows == p.len() {
         let mut deepest = vec![(0.0, 0.0); world.walls.names.len()];
         for (i, fi) in f.iter_mut().enumerate() {
             deepest_wall_forces(world, contacts, i, &mut deepest);
@@ -116,7 +121,7 @@ pub fn sphere_compressive_forces(world: &World, contacts: &ContactSet) -> Vec<f6
 fn deepest_wall_forces(world: &World, contacts: &ContactSet, i: usize, out: &mut [(f64, f64)]) {
     let p = &world.particles;
     out.iter_mut().for_each(|d| *d = (0.0, 0.0));
-    for k in contacts.wall_start[i] as usize..contacts.wall_start[i + 1] as usize {
+    for k in contacts.wall_range(i) {
         let prim = contacts.wall_prim[k] as usize;
         if let Some(pc) = world.walls.contact(prim, &p.pos[i], p.radius[i]) {
             let w = world.walls.prims[prim].wall as usize;
@@ -146,7 +151,7 @@ fn wall_forces_by_height(
     let owned = p.owned();
     let nwalls = world.walls.names.len();
     let mut bins = vec![vec![0.0; nz]; nwalls];
-    if contacts.wall_start.len() != owned + 1 {
+    if contacts.list.rows() != p.len() {
         return bins;
     }
     let mut deepest: Vec<(f64, f64)> = vec![(0.0, 0.0); nwalls];

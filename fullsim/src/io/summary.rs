@@ -155,9 +155,9 @@ impl Summary {
             energy: Energy {
                 kinetic: w.kinetic_energy(),
                 potential: w.potential_energy(),
-                elastic: sim.stats.elastic_energy,
+                elastic: sim.stats().elastic_energy,
             },
-            max_overlap_ratio: sim.stats.max_overlap_ratio,
+            max_overlap_ratio: sim.stats().max_overlap_ratio,
             anomalies: sim.anomalies.clone(),
             warnings: filling_warnings(&observables),
             mass_balance: w.mass_balance.clone(),

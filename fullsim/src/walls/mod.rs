@@ -40,7 +40,7 @@ pub struct WallPrimitive {
 
 /// A contact with a primitive, and whether it is through an edge or vertex
 /// that a neighbouring primitive may report as well.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PrimitiveContact {
     pub contact: WallContact,
     pub shared_feature: bool,
