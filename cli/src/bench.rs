@@ -6,12 +6,23 @@ use std::time::{Duration, Instant};
 /// The benchmark bed, relative to the repository root.
 const DEFAULT_SCENE: &str = "scenes/bench/bed-hm.toml";
 
-pub fn run(scene: Option<&Path>, threads: usize, phases: &[u64]) -> Result<(), String> {
+pub fn run(
+    scene: Option<&Path>,
+    threads: usize,
+    phases: &[u64],
+    from: Option<&Path>,
+    save: Option<&Path>,
+) -> Result<(), String> {
     let path = match scene {
         Some(p) => p.to_path_buf(),
         None => locate_default()?,
     };
     let mut built = crate::load_scene(&path, Some(threads))?;
+    // Bench checkpoints name the scene file they belong to.
+    let tag = format!("bench:{}", path.display());
+    if let Some(f) = from {
+        hoogoven_fullsim::io::load_checkpoint(f, &mut built.sim, &tag).map_err(|e| e.to_string())?;
+    }
     let n = built.sim.world.particles.owned();
     println!(
         "bench {} ({} spheres, {} thread(s), dt {:.2e} s)",
@@ -62,6 +73,9 @@ pub fn run(scene: Option<&Path>, threads: usize, phases: &[u64]) -> Result<(), S
         "memory: {} bytes of lists and history per sphere",
         built.sim.contacts.bytes() / built.sim.world.particles.owned().max(1)
     );
+    if let Some(f) = save {
+        hoogoven_fullsim::io::save_checkpoint(f, &built.sim, &tag).map_err(|e| e.to_string())?;
+    }
     Ok(())
 }
 

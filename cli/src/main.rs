@@ -85,6 +85,14 @@ enum Command {
         /// Steps of the fall, settle and dense phases (the dense phase is the one compared).
         #[arg(long, num_args = 3, value_names = ["FALL", "SETTLE", "DENSE"], default_values_t = [10000u64, 15000, 5000])]
         phases: Vec<u64>,
+        /// Start from this bench checkpoint (written by --save) instead of
+        /// the scene's initial state: e.g. `--phases 0 0 5000` on a
+        /// settled bed.
+        #[arg(long, value_name = "FILE")]
+        from: Option<PathBuf>,
+        /// Write a bench checkpoint of the final state to FILE.
+        #[arg(long, value_name = "FILE")]
+        save: Option<PathBuf>,
     },
     /// Run a sweep of a base scene over parameter ranges (surrogate training data).
     Sweep(sweep::SweepArgs),
@@ -115,7 +123,15 @@ fn main() -> ExitCode {
             scene,
             threads,
             phases,
-        } => bench::run(scene.as_deref(), threads, &phases),
+            from,
+            save,
+        } => bench::run(
+            scene.as_deref(),
+            threads,
+            &phases,
+            from.as_deref(),
+            save.as_deref(),
+        ),
         Command::Sweep(a) => sweep::run(&a),
         Command::Fit(a) => fit::run(&a),
         Command::Query(a) => query::run(&a),

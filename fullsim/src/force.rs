@@ -25,8 +25,9 @@ use crate::materials::MaterialTable;
 use crate::particles::ParticleSet;
 use crate::walls::{PrimitiveContact, WallSet};
 use hoogoven_core::contact::{
-    EpsdContact, KernelHistory, KernelInput, PairConstants, contact_force, epsd_rolling_inertia,
-    epsd_rolling_stiffness, hertz_normal_force,
+    EpsdContact, KernelHistory, KernelInput, KernelLanes, PairConstants, Sqrt,
+    contact_force_lanes, contact_force_with, epsd_rolling_inertia, epsd_rolling_stiffness,
+    hertz_normal_force,
 };
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
@@ -109,6 +110,8 @@ pub struct ForceInputs<'a> {
     pub materials: &'a MaterialTable,
     pub rolling: RollingModel,
     pub dt: f64,
+    /// Instruction set of the pass ([`SimdPath::available`]).
+    pub simd: SimdPath,
 }
 
 /// The rolling-resistance slot, chosen once per pass.
@@ -313,6 +316,45 @@ struct PassCtx<'a, R> {
     wall_prim: &'a [u32],
     scatter: &'a [Scatter],
     owned: usize,
+    path: SimdPath,
+}
+
+/// The instruction set of the force pass: the portable path, or AVX2 where
+/// the processor has it. Both give the same bits.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SimdPath {
+    /// Baseline x86-64 / any processor.
+    #[default]
+    Portable,
+    /// 256-bit vectors (x86-64 with AVX2).
+    Avx2,
+}
+
+impl SimdPath {
+    /// The widest path this processor runs.
+    pub fn detect() -> Self {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            return SimdPath::Avx2;
+        }
+        SimdPath::Portable
+    }
+
+    /// `requested`, or the portable path where the processor lacks it.
+    pub fn available(requested: SimdPath) -> Self {
+        match requested {
+            SimdPath::Avx2 if SimdPath::detect() == SimdPath::Avx2 => SimdPath::Avx2,
+            _ => SimdPath::Portable,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            SimdPath::Portable => "portable",
+            SimdPath::Avx2 => "avx2",
+        }
+    }
 }
 
 fn pass<R: Rolling>(inp: &ForceInputs, contacts: &mut ContactSet, rolling: &R) {
@@ -344,6 +386,7 @@ fn pass<R: Rolling>(inp: &ForceInputs, contacts: &mut ContactSet, rolling: &R) {
         wall_prim,
         scatter,
         owned: inp.particles.owned(),
+        path: inp.simd,
     };
     for colour in 0..2 {
         let pairs = Slots {
@@ -389,146 +432,291 @@ fn slabs<R: Rolling>(
     );
 }
 
-/// The rows of slab `s`, in index order.
-fn slab<R: Rolling>(ctx: &PassCtx<R>, s: usize, mut pairs: Slots, mut walls: Slots) {
+/// The rows of slab `s`, in index order, on the vector path where the
+/// processor has one (chosen once per pass; the same bits either way).
+fn slab<R: Rolling>(ctx: &PassCtx<R>, s: usize, pairs: Slots, walls: Slots) {
+    #[cfg(target_arch = "x86_64")]
+    if ctx.path == SimdPath::Avx2 {
+        // SAFETY: `SimdPath::Avx2` is chosen only where
+        // `is_x86_feature_detected!("avx2")` holds (`SimdPath::detect`).
+        #[allow(unsafe_code)]
+        unsafe {
+            return slab_avx2(ctx, s, pairs, walls);
+        }
+    }
+    slab_body::<R>(ctx, s, pairs, walls)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn slab_avx2<R: Rolling>(ctx: &PassCtx<R>, s: usize, pairs: Slots, walls: Slots) {
+    slab_body::<R>(ctx, s, pairs, walls)
+}
+
+/// Square root by the processor's instruction (vectorisable).
+struct StdSqrt;
+impl Sqrt for StdSqrt {
+    #[inline(always)]
+    fn sqrt(x: f64) -> f64 {
+        x.sqrt()
+    }
+}
+
+/// Contacts evaluated side by side. PERF: 8 lanes are two AVX2 vectors,
+/// enough independent work to hide the latency of the square roots and
+/// divisions (bench: `hoogoven bench`, dense phase).
+const LANES: usize = 8;
+
+/// Touching pair slots waiting for the kernel: slot (relative to the
+/// slab's first), first and second sphere.
+struct Batch {
+    n: usize,
+    slot: [usize; LANES],
+    a: [usize; LANES],
+    b: [usize; LANES],
+}
+
+std::thread_local! {
+    /// The touching pairs of the slab in hand: slot, first and second
+    /// sphere. Kept per worker thread and reused, so no step allocates
+    /// once it has grown to the largest slab.
+    static TOUCHING: std::cell::RefCell<Vec<[u32; 3]>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+#[inline(always)]
+fn slab_body<R: Rolling>(ctx: &PassCtx<R>, s: usize, mut pairs: Slots, mut walls: Slots) {
     let list = ctx.list;
     let rows = list.slab(s);
     let (p_base, w_base) = (
         list.start[rows.start] as usize,
         ctx.wall_start[rows.start] as usize,
     );
-    for r in rows {
-        let a = list.slab_rows[r] as usize;
-        let (p0, p1) = (list.start[r] as usize, list.start[r + 1] as usize);
-        let (w0, w1) = (ctx.wall_start[r] as usize, ctx.wall_start[r + 1] as usize);
-        let mut ps = pairs.sub(p_base, p0, p1);
-        let ws = if a < ctx.owned && w1 > w0 {
-            Some((w0, walls.sub(w_base, w0, w1)))
-        } else {
-            None
+    TOUCHING.with_borrow_mut(|touching| {
+        touching.clear();
+        touching.resize(list.start[rows.end] as usize - p_base, [0; 3]);
+        let n = touching_pairs(ctx, rows.clone(), p_base, &mut pairs, touching);
+        // Every lane of every field is written before the kernel reads it.
+        let mut lanes = KernelLanes::<LANES>::default();
+        let mut batch = Batch {
+            n: 0,
+            slot: [0; LANES],
+            a: [0; LANES],
+            b: [0; LANES],
         };
-        row(
-            ctx.inp,
-            ctx.rolling,
-            list,
-            a,
-            p0,
-            &mut ps,
-            ws,
-            ctx.wall_prim,
-            ctx.scatter,
-        );
+        for chunk in touching[..n].chunks(LANES) {
+            batch.n = chunk.len();
+            for (l, e) in chunk.iter().enumerate() {
+                batch.slot[l] = e[0] as usize;
+                batch.a[l] = e[1] as usize;
+                batch.b[l] = e[2] as usize;
+            }
+            pair_batch(ctx, &batch, &mut pairs, &mut lanes);
+        }
+    });
+    for r in rows {
+        let (w0, w1) = (ctx.wall_start[r] as usize, ctx.wall_start[r + 1] as usize);
+        let a = list.slab_rows[r] as usize;
+        if a < ctx.owned && w1 > w0 {
+            let mut ws = walls.sub(w_base, w0, w1);
+            wall_contacts(ctx, a, w0, &mut ws);
+        }
     }
 }
 
-#[allow(clippy::too_many_arguments)]
+/// The touching slots of the rows `rows` into `out` (slot relative to
+/// `p_base`, first and second sphere), in slot order; returns how many.
+/// A slot out of contact clears its history once.
 #[inline(always)]
-fn row<R: Rolling>(
-    inp: &ForceInputs,
-    rolling: &R,
-    list: &crate::neighbor::NeighborList,
-    a: usize,
-    k0: usize,
-    slots: &mut Slots,
-    walls: Option<(usize, Slots)>,
-    wall_prim: &[u32],
-    scatter: &[Scatter],
-) {
-    let p = inp.particles;
-    let (pos, vel, omega, radius, mass, material) =
-        (&p.pos, &p.vel, &p.omega, &p.radius, &p.mass, &p.material);
-    let dt = inp.dt;
-    let (xa, va, wa, ra, ma, mata) = (pos[a], vel[a], omega[a], radius[a], mass[a], material[a]);
-    let mut fa = Vec3::zeros();
-    let mut ta = Vec3::zeros();
-    let mut la = 0.0;
-    for k in k0..k0 + slots.active.len() {
-        let ks = k - k0;
-        let b = list.nbr[k] as usize;
-        let d = pos[b] - xa;
-        let rb = radius[b];
-        let rsum = ra + rb;
-        let dist2 = d.norm_squared();
-        if dist2 >= rsum * rsum {
-            // PERF: a slot out of contact reads one byte (and clears its
-            // history once).
-            if slots.active[ks] != 0 {
-                slots.active[ks] = 0;
-                slots.spring[ks] = Vec3::zeros();
-                slots.predictor[ks] = 0.0;
-                if !slots.roll.is_empty() {
-                    slots.roll[ks] = Vec3::zeros();
+fn touching_pairs<R: Rolling>(
+    ctx: &PassCtx<R>,
+    rows: core::ops::Range<usize>,
+    p_base: usize,
+    pairs: &mut Slots,
+    out: &mut [[u32; 3]],
+) -> usize {
+    let list = ctx.list;
+    let p = ctx.inp.particles;
+    let (pos, radius) = (&p.pos[..], &p.radius[..]);
+    let mut n = 0usize;
+    for r in rows {
+        let a = list.slab_rows[r] as usize;
+        let (xa, ra) = (pos[a], radius[a]);
+        let (k0, k1) = (list.start[r] as usize, list.start[r + 1] as usize);
+        let active = &mut pairs.active[k0 - p_base..k1 - p_base];
+        let mut stale = false;
+        for (s, (&b, act)) in list.nbr[k0..k1].iter().zip(active.iter_mut()).enumerate() {
+            let bu = b as usize;
+            let rsum = ra + radius[bu];
+            let touch = (pos[bu] - xa).norm_squared() < rsum * rsum;
+            // PERF: queued without a branch (about half the candidates
+            // touch, at random).
+            out[n] = [(k0 - p_base + s) as u32, a as u32, b];
+            n += touch as usize;
+            if !touch && *act != 0 {
+                *act = 0;
+                stale = true;
+            }
+        }
+        if stale {
+            for ks in k0 - p_base..k1 - p_base {
+                if pairs.active[ks] == 0 {
+                    pairs.spring[ks] = Vec3::zeros();
+                    pairs.predictor[ks] = 0.0;
+                    if !pairs.roll.is_empty() {
+                        pairs.roll[ks] = Vec3::zeros();
+                    }
                 }
             }
-            continue;
         }
+    }
+    n
+}
+
+/// Evaluates a batch of touching pairs and scatters their forces, lane by
+/// lane in order. Lanes past `batch.n` repeat lane 0 and are dropped.
+#[inline(always)]
+fn pair_batch<R: Rolling>(
+    ctx: &PassCtx<R>,
+    batch: &Batch,
+    pairs: &mut Slots,
+    k: &mut KernelLanes<LANES>,
+) {
+    let inp = ctx.inp;
+    let p = inp.particles;
+    let dt = inp.dt;
+    let mut d = [[0.0; LANES]; 3];
+    let (mut ra, mut rb) = ([0.0; LANES], [0.0; LANES]);
+    let (mut wa, mut wb) = ([[0.0; LANES]; 3], [[0.0; LANES]; 3]);
+    let (mut ma, mut mb) = ([0.0; LANES], [0.0; LANES]);
+    for l in 0..LANES {
+        let m = if l < batch.n { l } else { 0 };
+        let (a, b, ks) = (batch.a[m], batch.b[m], batch.slot[m]);
+        let (xa, xb) = (p.pos[a], p.pos[b]);
+        let (va, vb) = (p.vel[a], p.vel[b]);
+        let (oa, ob) = (p.omega[a], p.omega[b]);
+        for c in 0..3 {
+            d[c][l] = xb[c] - xa[c];
+            k.v[c][l] = va[c] - vb[c];
+            wa[c][l] = oa[c];
+            wb[c][l] = ob[c];
+            k.spring[c][l] = pairs.spring[ks][c];
+        }
+        ra[l] = p.radius[a];
+        rb[l] = p.radius[b];
+        ma[l] = p.mass[a];
+        mb[l] = p.mass[b];
+        k.predictor[l] = pairs.predictor[ks];
+        k.carried[l] = pairs.active[ks] & flag::TOUCH != 0;
+        k.set_constants(l, inp.materials.constants(p.material[a], p.material[b]));
+    }
+    // Geometry: normal, overlap, lever arms, contact-point velocity.
+    let (mut arm_a, mut arm_b) = ([0.0; LANES], [0.0; LANES]);
+    for l in 0..LANES {
+        let dist2 = d[0][l] * d[0][l] + d[1][l] * d[1][l] + d[2][l] * d[2][l];
         let dist = dist2.sqrt();
-        let n = if dist > 0.0 { d * (1.0 / dist) } else { Vec3::z() };
+        let inv = 1.0 / if dist > 0.0 { dist } else { 1.0 };
+        k.n[0][l] = if dist > 0.0 { d[0][l] * inv } else { 0.0 };
+        k.n[1][l] = if dist > 0.0 { d[1][l] * inv } else { 0.0 };
+        k.n[2][l] = if dist > 0.0 { d[2][l] * inv } else { 1.0 };
+        let rsum = ra[l] + rb[l];
         let overlap = rsum - dist;
-        let (arm_a, arm_b) = (ra - 0.5 * overlap, rb - 0.5 * overlap);
-        let (wb, mb) = (omega[b], mass[b]);
-        let kin = KernelInput {
-            normal: n,
-            overlap,
-            relative_velocity: va - vel[b] + (wa * arm_a + wb * arm_b).cross(&n),
-            r_eff: ra * rb / rsum,
-            m_eff: ma * mb / (ma + mb),
-        };
-        let pc = inp.materials.constants(mata, material[b]);
-        let carried = slots.active[ks] & flag::TOUCH != 0;
-        let mut h = KernelHistory {
-            spring: slots.spring[ks],
-            predictor: slots.predictor[ks],
-        };
-        let out = contact_force(pc, &kin, &mut h, carried, dt);
-        slots.spring[ks] = h.spring;
-        slots.predictor[ks] = h.predictor;
-        slots.active[ks] = flag::TOUCH | if out.sliding { flag::SLIDING } else { 0 };
-        let f = out.force;
-        let mut tq_a = (n * arm_a).cross(&f);
-        let mut tq_b = (n * arm_b).cross(&f);
-        if !slots.roll.is_empty() {
-            let m = rolling.torque(
-                pc.mu_r,
+        k.overlap[l] = overlap;
+        arm_a[l] = ra[l] - 0.5 * overlap;
+        arm_b[l] = rb[l] - 0.5 * overlap;
+        k.r_eff[l] = ra[l] * rb[l] / rsum;
+        k.m_eff[l] = ma[l] * mb[l] / (ma[l] + mb[l]);
+        // (w_a arm_a + w_b arm_b) x n
+        let w = [
+            wa[0][l] * arm_a[l] + wb[0][l] * arm_b[l],
+            wa[1][l] * arm_a[l] + wb[1][l] * arm_b[l],
+            wa[2][l] * arm_a[l] + wb[2][l] * arm_b[l],
+        ];
+        let (nx, ny, nz) = (k.n[0][l], k.n[1][l], k.n[2][l]);
+        k.v[0][l] += w[1] * nz - w[2] * ny;
+        k.v[1][l] += w[2] * nx - w[0] * nz;
+        k.v[2][l] += w[0] * ny - w[1] * nx;
+    }
+    contact_force_lanes::<StdSqrt, LANES>(k, dt);
+    // Torques: (n arm) x F on both (the force on b is -F at -n arm_b).
+    let (mut ta, mut tb) = ([[0.0; LANES]; 3], [[0.0; LANES]; 3]);
+    for l in 0..LANES {
+        let (nx, ny, nz) = (k.n[0][l], k.n[1][l], k.n[2][l]);
+        let (fx, fy, fz) = (k.force[0][l], k.force[1][l], k.force[2][l]);
+        let cx = ny * fz - nz * fy;
+        let cy = nz * fx - nx * fz;
+        let cz = nx * fy - ny * fx;
+        ta[0][l] = cx * arm_a[l];
+        ta[1][l] = cy * arm_a[l];
+        ta[2][l] = cz * arm_a[l];
+        tb[0][l] = cx * arm_b[l];
+        tb[1][l] = cy * arm_b[l];
+        tb[2][l] = cz * arm_b[l];
+    }
+    // Consecutive lanes of one row share their first sphere: its sums stay
+    // in registers until the row changes.
+    let (mut cur, mut fa, mut tqa_sum, mut la) = (batch.a[0], Vec3::zeros(), Vec3::zeros(), 0.0);
+    for l in 0..batch.n {
+        let (a, b, ks) = (batch.a[l], batch.b[l], batch.slot[l]);
+        if a != cur {
+            let sa = &ctx.scatter[cur];
+            sa.add3(0, &fa);
+            sa.add3(3, &tqa_sum);
+            if R::LIMIT {
+                sa.add(6, la);
+            }
+            (cur, fa, tqa_sum, la) = (a, Vec3::zeros(), Vec3::zeros(), 0.0);
+        }
+        pairs.spring[ks] = Vec3::new(k.spring[0][l], k.spring[1][l], k.spring[2][l]);
+        pairs.predictor[ks] = k.predictor[l];
+        pairs.active[ks] = flag::TOUCH | if k.sliding[l] { flag::SLIDING } else { 0 };
+        let f = Vec3::new(k.force[0][l], k.force[1][l], k.force[2][l]);
+        let mut tqa = Vec3::new(ta[0][l], ta[1][l], ta[2][l]);
+        let mut tqb = Vec3::new(tb[0][l], tb[1][l], tb[2][l]);
+        if !pairs.roll.is_empty() {
+            let n = Vec3::new(k.n[0][l], k.n[1][l], k.n[2][l]);
+            let out = hoogoven_core::contact::KernelOutput {
+                force: f,
+                normal_force: k.normal_force[l],
+                elastic_normal_force: k.elastic_normal_force[l],
+                sliding: k.sliding[l],
+            };
+            let m = ctx.rolling.torque(
+                inp.materials.constants(p.material[a], p.material[b]).mu_r,
                 &out,
-                overlap,
-                kin.r_eff,
+                k.overlap[l],
+                k.r_eff[l],
                 &n,
                 Side {
-                    omega: wa,
-                    mass: ma,
-                    radius: ra,
+                    omega: p.omega[a],
+                    mass: ma[l],
+                    radius: ra[l],
                 },
                 Some(Side {
-                    omega: wb,
-                    mass: mb,
-                    radius: rb,
+                    omega: p.omega[b],
+                    mass: mb[l],
+                    radius: rb[l],
                 }),
-                &mut slots.roll[ks],
+                &mut pairs.roll[ks],
                 dt,
             );
-            tq_a += m;
-            tq_b -= m;
+            tqa += m;
+            tqb -= m;
         }
         fa += f;
-        ta += tq_a;
-        let sb = &scatter[b];
+        tqa_sum += tqa;
+        let sb = &ctx.scatter[b];
         sb.add3(0, &-f);
-        sb.add3(3, &tq_b);
+        sb.add3(3, &tqb);
         if R::LIMIT {
-            let m = pc.mu_r * out.normal_force.max(0.0);
-            la += m * arm_a;
-            sb.add(6, m * arm_b);
+            let m = inp.materials.constants(p.material[a], p.material[b]).mu_r
+                * k.normal_force[l].max(0.0);
+            la += m * arm_a[l];
+            sb.add(6, m * arm_b[l]);
         }
     }
-    if let Some((w0, mut ws)) = walls {
-        wall_contacts(
-            inp, rolling, a, w0, &mut ws, wall_prim, &mut fa, &mut ta, &mut la,
-        );
-    }
-    let sa = &scatter[a];
+    let sa = &ctx.scatter[cur];
     sa.add3(0, &fa);
-    sa.add3(3, &ta);
+    sa.add3(3, &tqa_sum);
     if R::LIMIT {
         sa.add(6, la);
     }
@@ -549,19 +737,12 @@ const SAME_NORMAL: f64 = 0.984_807_753;
 /// deepest of them is evaluated (a face before a shared feature when they
 /// tie), and it carries the group's history, so the tangential spring
 /// follows the sphere from one triangle to the next.
-#[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn wall_contacts<R: Rolling>(
-    inp: &ForceInputs,
-    rolling: &R,
-    a: usize,
-    w0: usize,
-    ws: &mut Slots,
-    wall_prim: &[u32],
-    fa: &mut Vec3,
-    ta: &mut Vec3,
-    la: &mut f64,
-) {
+fn wall_contacts<R: Rolling>(ctx: &PassCtx<R>, a: usize, w0: usize, ws: &mut Slots) {
+    let inp = ctx.inp;
+    let rolling = ctx.rolling;
+    let wall_prim = ctx.wall_prim;
+    let (mut fa, mut ta, mut la) = (Vec3::zeros(), Vec3::zeros(), 0.0);
     let n_slots = ws.active.len();
     if n_slots == 0 {
         return;
@@ -577,9 +758,10 @@ fn wall_contacts<R: Rolling>(
     );
     let dt = inp.dt;
     // Groups: (representative slot, contact, live history slot).
-    let mut groups: [(usize, PrimitiveContact, usize); MAX_FOUND] =
-        [(0, PrimitiveContact::default(), usize::MAX); MAX_FOUND];
-    let mut n_groups = 0usize;
+    // PERF: an uninitialised small vector; most spheres touch no wall.
+    let mut groups: heapless::Vec<(usize, PrimitiveContact, usize), MAX_FOUND> =
+        heapless::Vec::new();
+    let mut stale = false;
     for ks in 0..n_slots {
         let prim = wall_prim[w0 + ks] as usize;
         let Some(pc) = inp.walls.contact(prim, &xa, ra) else {
@@ -596,13 +778,14 @@ fn wall_contacts<R: Rolling>(
         let wall = inp.walls.prims[prim].wall;
         let live = ws.active[ks] & flag::TOUCH != 0;
         let tol2 = (1e-9 * ra) * (1e-9 * ra) + 1e-24;
-        let same = groups[..n_groups].iter().position(|&(k, g, _)| {
+        let same = groups.iter().position(|&(k, g, _)| {
             inp.walls.prims[wall_prim[w0 + k] as usize].wall == wall
                 && ((g.contact.point - pc.contact.point).norm_squared() <= tol2
                     || g.contact.normal.dot(&pc.contact.normal) > SAME_NORMAL)
         });
         match same {
             Some(g) => {
+                stale = true;
                 let (k, best, hist) = &mut groups[g];
                 let deeper = pc.contact.overlap > best.contact.overlap
                     || (pc.contact.overlap == best.contact.overlap
@@ -616,37 +799,37 @@ fn wall_contacts<R: Rolling>(
                     *best = pc;
                 }
             }
-            None if n_groups < MAX_FOUND => {
-                groups[n_groups] = (ks, pc, if live { ks } else { usize::MAX });
-                n_groups += 1;
-            }
             // More than MAX_FOUND separate contacts: the rest are dropped.
-            None => {}
-        }
-    }
-    // Histories of slots that are not their group's representative move to
-    // it (or are cleared).
-    for &(k, _, hist) in &groups[..n_groups] {
-        if hist != usize::MAX && hist != k {
-            ws.spring[k] = ws.spring[hist];
-            ws.predictor[k] = ws.predictor[hist];
-            ws.active[k] = ws.active[hist];
-            if !ws.roll.is_empty() {
-                ws.roll[k] = ws.roll[hist];
+            None => {
+                let _ = groups.push((ks, pc, if live { ks } else { usize::MAX }));
             }
         }
     }
-    for ks in 0..n_slots {
-        if ws.active[ks] != 0 && !groups[..n_groups].iter().any(|g| g.0 == ks) {
-            ws.active[ks] = 0;
-            ws.spring[ks] = Vec3::zeros();
-            ws.predictor[ks] = 0.0;
-            if !ws.roll.is_empty() {
-                ws.roll[ks] = Vec3::zeros();
+    if stale {
+        // Histories of slots that are not their group's representative
+        // move to it (or are cleared).
+        for &(k, _, hist) in &groups {
+            if hist != usize::MAX && hist != k {
+                ws.spring[k] = ws.spring[hist];
+                ws.predictor[k] = ws.predictor[hist];
+                ws.active[k] = ws.active[hist];
+                if !ws.roll.is_empty() {
+                    ws.roll[k] = ws.roll[hist];
+                }
+            }
+        }
+        for ks in 0..n_slots {
+            if ws.active[ks] != 0 && !groups.iter().any(|g| g.0 == ks) {
+                ws.active[ks] = 0;
+                ws.spring[ks] = Vec3::zeros();
+                ws.predictor[ks] = 0.0;
+                if !ws.roll.is_empty() {
+                    ws.roll[ks] = Vec3::zeros();
+                }
             }
         }
     }
-    for &(ks, pc, _) in &groups[..n_groups] {
+    for &(ks, pc, _) in &groups {
         let prim = wall_prim[w0 + ks] as usize;
         let c = pc.contact;
         let n = c.normal;
@@ -664,7 +847,7 @@ fn wall_contacts<R: Rolling>(
             spring: ws.spring[ks],
             predictor: ws.predictor[ks],
         };
-        let out = contact_force(k, &kin, &mut h, carried, dt);
+        let out = contact_force_with::<StdSqrt>(k, &kin, &mut h, carried, dt);
         ws.spring[ks] = h.spring;
         ws.predictor[ks] = h.predictor;
         ws.active[ks] = flag::TOUCH | if out.sliding { flag::SLIDING } else { 0 };
@@ -687,10 +870,16 @@ fn wall_contacts<R: Rolling>(
             );
         }
         if R::LIMIT {
-            *la += k.mu_r * out.normal_force.max(0.0) * arm;
+            la += k.mu_r * out.normal_force.max(0.0) * arm;
         }
-        *fa += out.force;
-        *ta += tq;
+        fa += out.force;
+        ta += tq;
+    }
+    let sa = &ctx.scatter[a];
+    sa.add3(0, &fa);
+    sa.add3(3, &ta);
+    if R::LIMIT {
+        sa.add(6, la);
     }
 }
 

@@ -9,7 +9,9 @@
 use crate::Vec3;
 use crate::contacts::{CarriedHistory, ContactSet, HistoryMap};
 use crate::effects::{Anomaly, Clock, Effect, Stage, StepContext};
-use crate::force::{ContactStats, ForceInputs, RollingModel, contact_forces, contact_stats};
+use crate::force::{
+    ContactStats, ForceInputs, RollingModel, SimdPath, contact_forces, contact_stats,
+};
 use crate::integrate;
 use crate::neighbor::{max_displacement_sq, morton_order};
 use crate::world::World;
@@ -35,6 +37,8 @@ pub struct SimSettings {
     pub max_speed: f64,
     /// Number of worker threads (0: all cores).
     pub threads: usize,
+    /// Instruction set of the force pass (the same bits on every path).
+    pub simd: SimdPath,
 }
 
 impl Default for SimSettings {
@@ -48,6 +52,7 @@ impl Default for SimSettings {
             check_every: 100,
             max_speed: 100.0,
             threads: 0,
+            simd: SimdPath::detect(),
         }
     }
 }
@@ -247,6 +252,7 @@ impl Simulation {
             materials: &self.world.materials,
             rolling: self.settings.rolling,
             dt: self.settings.dt,
+            simd: SimdPath::available(self.settings.simd),
         };
         let mut limit = std::mem::take(&mut self.rolling_limit);
         if self.contacts.with_limit {

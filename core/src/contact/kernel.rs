@@ -105,9 +105,144 @@ pub struct KernelHistory {
     pub predictor: f64,
 }
 
+/// The square root the kernel uses: `libm` here (no_std), the processor's
+/// instruction in the simulator (which the compiler can vectorise). Both
+/// are correctly rounded, so they give the same bits.
+pub trait Sqrt {
+    fn sqrt(x: f64) -> f64;
+}
+
+/// [`Sqrt`] by `libm`.
+pub struct LibmSqrt;
+
+impl Sqrt for LibmSqrt {
+    #[inline(always)]
+    fn sqrt(x: f64) -> f64 {
+        libm::sqrt(x)
+    }
+}
+
+/// `L` contacts side by side (structure of arrays), in and out of
+/// [`contact_force_lanes`]. Every field is per lane.
+#[derive(Clone, Copy, Debug)]
+pub struct KernelLanes<const L: usize> {
+    /// Unit normal from i to j [-].
+    pub n: [[f64; L]; 3],
+    /// Overlap `delta > 0` [m].
+    pub overlap: [f64; L],
+    /// Velocity of i's contact point minus j's at the half step [m/s].
+    pub v: [[f64; L]; 3],
+    /// Effective radius R* [m] and mass m* [kg].
+    pub r_eff: [f64; L],
+    pub m_eff: [f64; L],
+    /// The pair's [`PairConstants`], lane by lane.
+    pub k_el: [f64; L],
+    pub k_t: [f64; L],
+    pub d_n: [f64; L],
+    pub d_t: [f64; L],
+    pub mu_s: [f64; L],
+    pub non_attractive: [bool; L],
+    /// History in and out: tangential spring [m] and dashpot predictor
+    /// [m/s] ([`KernelHistory`]), and whether it is carried from the last
+    /// step.
+    pub spring: [[f64; L]; 3],
+    pub predictor: [f64; L],
+    pub carried: [bool; L],
+    /// Out: total force on i [N], signed normal force [N], elastic normal
+    /// force [N], and whether the contact slides.
+    pub force: [[f64; L]; 3],
+    pub normal_force: [f64; L],
+    pub elastic_normal_force: [f64; L],
+    pub sliding: [bool; L],
+}
+
+impl<const L: usize> Default for KernelLanes<L> {
+    fn default() -> Self {
+        let z = [0.0; L];
+        KernelLanes {
+            n: [z; 3],
+            overlap: z,
+            v: [z; 3],
+            r_eff: z,
+            m_eff: z,
+            k_el: z,
+            k_t: z,
+            d_n: z,
+            d_t: z,
+            mu_s: z,
+            non_attractive: [false; L],
+            spring: [z; 3],
+            predictor: z,
+            carried: [false; L],
+            force: [z; 3],
+            normal_force: z,
+            elastic_normal_force: z,
+            sliding: [false; L],
+        }
+    }
+}
+
+impl<const L: usize> KernelLanes<L> {
+    /// Puts the constants of `c` into lane `l`.
+    #[inline(always)]
+    pub fn set_constants(&mut self, l: usize, c: &PairConstants) {
+        self.k_el[l] = c.k_el;
+        self.k_t[l] = c.k_t;
+        self.d_n[l] = c.d_n;
+        self.d_t[l] = c.d_t;
+        self.mu_s[l] = c.mu_s;
+        self.non_attractive[l] = c.non_attractive;
+    }
+}
+
 /// Hertz-Mindlin force of one contact for a velocity-Verlet caller: the
 /// overlap is that of step `n+1`, `relative_velocity` that of the half step
-/// `n+1/2`, `dt` [s] the step.
+/// `n+1/2`, `dt` [s] the step. [`contact_force_lanes`] with one lane.
+#[inline(always)]
+pub fn contact_force(
+    c: &PairConstants,
+    inp: &KernelInput,
+    hist: &mut KernelHistory,
+    carried: bool,
+    dt: f64,
+) -> KernelOutput {
+    contact_force_with::<LibmSqrt>(c, inp, hist, carried, dt)
+}
+
+/// [`contact_force`] with a chosen square root.
+#[inline(always)]
+pub fn contact_force_with<S: Sqrt>(
+    c: &PairConstants,
+    inp: &KernelInput,
+    hist: &mut KernelHistory,
+    carried: bool,
+    dt: f64,
+) -> KernelOutput {
+    let mut k = KernelLanes::<1>::default();
+    for d in 0..3 {
+        k.n[d][0] = inp.normal[d];
+        k.v[d][0] = inp.relative_velocity[d];
+        k.spring[d][0] = hist.spring[d];
+    }
+    k.overlap[0] = inp.overlap;
+    k.r_eff[0] = inp.r_eff;
+    k.m_eff[0] = inp.m_eff;
+    k.set_constants(0, c);
+    k.predictor[0] = hist.predictor;
+    k.carried[0] = carried;
+    contact_force_lanes::<S, 1>(&mut k, dt);
+    hist.spring = Vec3::new(k.spring[0][0], k.spring[1][0], k.spring[2][0]);
+    hist.predictor = k.predictor[0];
+    KernelOutput {
+        force: Vec3::new(k.force[0][0], k.force[1][0], k.force[2][0]),
+        normal_force: k.normal_force[0],
+        elastic_normal_force: k.elastic_normal_force[0],
+        sliding: k.sliding[0],
+    }
+}
+
+/// Hertz-Mindlin force of `L` contacts at once, each lane as
+/// [`contact_force`] describes; the one kernel of the simulator.
 ///
 /// The normal dashpot is fed the predicted end-of-step normal velocity,
 /// with this contact's own force taken implicitly (backward Euler over the
@@ -121,7 +256,7 @@ pub struct KernelHistory {
 /// `dt a(n)` over it (`a(n)` every force, this contact's included), and
 /// this contact's part of that was `-F_n(n)/m*`, so
 /// `h a_ext = (v_n(n+1/2) - q) / 2`, with `q = v_n(n-1/2) - dt F_n(n)/m*`
-/// kept in [`KernelHistory::predictor`]. At rest every velocity is zero and
+/// kept in the predictor. At rest every velocity is zero and
 /// `q = -dt F_n/m*`: the dashpot then carries nothing and the contact holds
 /// exactly its elastic load (leaving `a_ext` out, as the earlier predictor
 /// did, made a resting contact carry `F_el / (1 + h c_n / m*)`, 2.4 % under
@@ -130,67 +265,89 @@ pub struct KernelHistory {
 /// -0.1 % (e = 0.1) where the half-step velocity alone gives -11.6 %.
 /// A contact that is new this step (`carried = false`) takes `a_ext = 0`.
 ///
-/// The tangential spring and its dashpot use the half-step velocity (the
-/// spring increment is `v_t dt` with the velocity of the step); at the
-/// Coulomb limit the spring is rescaled to carry the limit force and the
-/// tangential damping is dropped (LIGGGHTS convention). `overlap` must be
-/// positive.
+/// The tangential spring is rotated into the current tangent plane
+/// (keeping its length), advanced by `v_t dt` with the half-step velocity,
+/// and at the Coulomb limit rescaled to carry the limit force with the
+/// tangential damping dropped (LIGGGHTS convention); `mu_s = 0` gives no
+/// tangential force and no spring.
+///
+/// NOTE: the lanes are written as straight loops of selects, no branches,
+/// so that the compiler turns them into vector instructions where the
+/// processor has them; every lane's arithmetic is the same sequence of
+/// correctly rounded operations (no fused multiply-add), so a vectorised
+/// build gives the bits of a scalar one.
 #[inline(always)]
-pub fn contact_force(
-    c: &PairConstants,
-    inp: &KernelInput,
-    hist: &mut KernelHistory,
-    carried: bool,
-    dt: f64,
-) -> KernelOutput {
-    let n = &inp.normal;
+pub fn contact_force_lanes<S: Sqrt, const L: usize>(k: &mut KernelLanes<L>, dt: f64) {
     let h = 0.5 * dt;
-    let root = libm::sqrt(inp.r_eff * inp.overlap);
-    let f_el = c.k_el * root * inp.overlap;
-    let sq = libm::sqrt(root * inp.m_eff);
-    let c_n = c.d_n * sq;
-    let v_n = inp.relative_velocity.dot(n);
-    let ext = if carried { 0.5 * (v_n - hist.predictor) } else { 0.0 };
-    let k = h / inp.m_eff;
-    let v_damp = (v_n + ext - k * f_el) / (1.0 + k * c_n);
-    let mut f_n = f_el + c_n * v_damp;
-    if c.non_attractive && f_n < 0.0 {
-        f_n = 0.0;
+    let mut root = [0.0; L];
+    let mut sq = [0.0; L];
+    let mut v_n = [0.0; L];
+    let mut kk = [0.0; L];
+    for l in 0..L {
+        root[l] = S::sqrt(k.r_eff[l] * k.overlap[l]);
+        k.elastic_normal_force[l] = k.k_el[l] * root[l] * k.overlap[l];
+        sq[l] = S::sqrt(root[l] * k.m_eff[l]);
+        v_n[l] = k.v[0][l] * k.n[0][l] + k.v[1][l] * k.n[1][l] + k.v[2][l] * k.n[2][l];
+        kk[l] = h / k.m_eff[l];
     }
-    hist.predictor = v_n - dt * f_n / inp.m_eff;
-    let mut force = -(n * f_n);
-    let mut sliding = false;
-    if c.mu_s > 0.0 {
-        let v_t = inp.relative_velocity - n * v_n;
-        let mut s = hist.spring;
-        let old2 = s.norm_squared();
-        if old2 > 0.0 {
-            let p = s - n * n.dot(&s);
-            let new2 = p.norm_squared();
-            s = if new2 > 0.0 {
-                p * libm::sqrt(old2 / new2)
+    for l in 0..L {
+        let c_n = k.d_n[l] * sq[l];
+        let ext = if k.carried[l] {
+            0.5 * (v_n[l] - k.predictor[l])
+        } else {
+            0.0
+        };
+        let v_damp = (v_n[l] + ext - kk[l] * k.elastic_normal_force[l]) / (1.0 + kk[l] * c_n);
+        let f = k.elastic_normal_force[l] + c_n * v_damp;
+        let f = if k.non_attractive[l] && f < 0.0 { 0.0 } else { f };
+        k.normal_force[l] = f;
+        k.predictor[l] = v_n[l] - 2.0 * kk[l] * f;
+    }
+    // Tangential part.
+    let mut vt = [[0.0; L]; 3];
+    let mut s = [[0.0; L]; 3];
+    for l in 0..L {
+        let (nx, ny, nz) = (k.n[0][l], k.n[1][l], k.n[2][l]);
+        let (sx, sy, sz) = (k.spring[0][l], k.spring[1][l], k.spring[2][l]);
+        vt[0][l] = k.v[0][l] - nx * v_n[l];
+        vt[1][l] = k.v[1][l] - ny * v_n[l];
+        vt[2][l] = k.v[2][l] - nz * v_n[l];
+        let old2 = sx * sx + sy * sy + sz * sz;
+        let ns = nx * sx + ny * sy + nz * sz;
+        let (px, py, pz) = (sx - nx * ns, sy - ny * ns, sz - nz * ns);
+        let new2 = px * px + py * py + pz * pz;
+        let scale = if new2 > 0.0 {
+            S::sqrt(old2 / if new2 > 0.0 { new2 } else { 1.0 })
+        } else {
+            0.0
+        };
+        s[0][l] = px * scale + vt[0][l] * dt;
+        s[1][l] = py * scale + vt[1][l] * dt;
+        s[2][l] = pz * scale + vt[2][l] * dt;
+    }
+    for l in 0..L {
+        let s_t = k.k_t[l] * root[l];
+        let c_t = k.d_t[l] * sq[l];
+        let mut f = [0.0; 3];
+        for d in 0..3 {
+            f[d] = -(s[d][l] * s_t) - vt[d][l] * c_t;
+        }
+        let f_max = k.mu_s[l] * k.normal_force[l].max(0.0);
+        let len2 = f[0] * f[0] + f[1] * f[1] + f[2] * f[2];
+        let sliding = len2 > f_max * f_max;
+        let len = S::sqrt(len2);
+        let ratio = f_max / if sliding { len } else { 1.0 };
+        let inv_st = 1.0 / if s_t > 0.0 { s_t } else { 1.0 };
+        for d in 0..3 {
+            let ft = if sliding { f[d] * ratio } else { f[d] };
+            let sd = if sliding {
+                if s_t > 0.0 { -ft * inv_st } else { 0.0 }
             } else {
-                Vec3::zeros()
+                s[d][l]
             };
+            k.spring[d][l] = sd;
+            k.force[d][l] = ft - k.n[d][l] * k.normal_force[l];
         }
-        s += v_t * dt;
-        let s_t = c.k_t * root;
-        let c_t = c.d_t * sq;
-        let mut f_t = -(s * s_t) - v_t * c_t;
-        let f_max = c.mu_s * f_n.max(0.0);
-        let len2 = f_t.norm_squared();
-        if len2 > f_max * f_max {
-            sliding = true;
-            f_t *= f_max / libm::sqrt(len2);
-            s = if s_t > 0.0 { -f_t / s_t } else { Vec3::zeros() };
-        }
-        hist.spring = s;
-        force += f_t;
-    }
-    KernelOutput {
-        force,
-        normal_force: f_n,
-        elastic_normal_force: f_el,
-        sliding,
+        k.sliding[l] = sliding;
     }
 }

@@ -8,7 +8,7 @@
 //! Must not: rebuild the scene (the caller builds the `Simulation` from the
 //! scene file first), or write anywhere but the given path.
 //!
-//! # Format (version 1), all numbers little-endian
+//! # Format (version 2), all numbers little-endian
 //!
 //! ```text
 //! header   magic "HOOGCKPT" (8 bytes) | version u32 | flags u32 (0)
@@ -29,8 +29,8 @@
 //!          pending changes: len u64, each tag u8 (0 remove: index u32,
 //!            reason u8; 1 resize: index u32, radius f64)
 //!          history: pairs len u64, each a u64, b u64, image 3 i32,
-//!            spring 3 f64, roll 3 f64; walls len u64, each id u64, prim u32,
-//!            spring 3 f64, roll 3 f64
+//!            spring 3 f64, roll 3 f64, predictor f64; walls len u64, each
+//!            id u64, prim u32, spring 3 f64, roll 3 f64, predictor f64
 //!          effects: len u64, each name str, state json
 //! str      len u64 + UTF-8 bytes
 //! json     tag u8: 0 null, 1 bool (u8), 2 u64, 3 i64, 4 f64, 5 str,
@@ -54,7 +54,7 @@ use serde_json::{Map, Number, Value};
 use std::path::{Path, PathBuf};
 
 /// Version of the format written by `save_checkpoint`.
-pub const CHECKPOINT_VERSION: u32 = 1;
+pub const CHECKPOINT_VERSION: u32 = 2;
 
 const MAGIC: &[u8; 8] = b"HOOGCKPT";
 const HEADER_LEN: usize = 32;
@@ -514,7 +514,7 @@ impl State {
             pending.push(change);
         }
 
-        let k = d.count("pair history count", 16 + 12 + 48)?;
+        let k = d.count("pair history count", 16 + 12 + 56)?;
         let mut pairs = Vec::with_capacity(k);
         for _ in 0..k {
             let key = PairKey {
@@ -524,7 +524,7 @@ impl State {
             };
             pairs.push((key, d.history("pair history")?));
         }
-        let k = d.count("wall history count", 12 + 48)?;
+        let k = d.count("wall history count", 12 + 56)?;
         let mut walls = Vec::with_capacity(k);
         for _ in 0..k {
             let key = WallKey {
@@ -728,7 +728,9 @@ impl State {
             ));
         }
         let h = &self.history;
-        let finite = |h: &History| h.spring.iter().chain(&h.roll).all(|v| v.is_finite());
+        let finite = |h: &History| {
+            h.spring.iter().chain(&h.roll).all(|v| v.is_finite()) && h.predictor.is_finite()
+        };
         if !h.pairs.iter().all(|e| finite(&e.1)) || !h.walls.iter().all(|e| finite(&e.1)) {
             return Err("contact history holds a non-finite spring".into());
         }
@@ -816,6 +818,7 @@ impl Encoder {
     }
     fn history(&mut self, h: &History) {
         h.spring.iter().chain(&h.roll).for_each(|&v| self.f64(v));
+        self.f64(h.predictor);
     }
     fn str(&mut self, s: &str) {
         self.u64(s.len() as u64);
@@ -949,6 +952,7 @@ impl Decoder<'_> {
         for v in h.spring.iter_mut().chain(h.roll.iter_mut()) {
             *v = self.f64(what)?;
         }
+        h.predictor = self.f64(what)?;
         Ok(h)
     }
     /// A count of items of at least `min_size` bytes each, checked against

@@ -292,6 +292,7 @@ pub fn build_scene(
             None => 50.0,
         },
         threads: threads.unwrap_or(spec.run.threads),
+        simd: crate::force::SimdPath::detect(),
     };
     let particles = world.particle_count();
     let spheres = world.particles.owned();
