@@ -79,9 +79,11 @@ enum Command {
     Bench {
         /// Scene to measure (default: the benchmark bed).
         scene: Option<PathBuf>,
-        /// Worker threads.
-        #[arg(long, default_value_t = 1)]
-        threads: usize,
+        /// Worker threads; a list (`--threads 1,2`) runs the benchmark once
+        /// per count and prints the speed-up of each over the first, per
+        /// phase and stage.
+        #[arg(long, value_delimiter = ',', default_values_t = [1usize])]
+        threads: Vec<usize>,
         /// Steps of the fall, settle and dense phases (the dense phase is the one compared).
         #[arg(long, num_args = 3, value_names = ["FALL", "SETTLE", "DENSE"], default_values_t = [10000u64, 15000, 5000])]
         phases: Vec<u64>,
@@ -127,7 +129,7 @@ fn main() -> ExitCode {
             save,
         } => bench::run(
             scene.as_deref(),
-            threads,
+            &threads,
             &phases,
             from.as_deref(),
             save.as_deref(),

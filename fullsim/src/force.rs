@@ -416,9 +416,21 @@ fn slabs<R: Rolling>(
     walls: Slots,
 ) {
     let list = ctx.list;
-    if hi - lo == 1 {
-        if lo % 2 == colour {
-            slab(ctx, lo, pairs, walls);
+    // PERF: below this many rows a range's slabs run on the calling thread
+    // (a join costs about a microsecond; small scenes have many thin slabs).
+    const MIN_ROWS: u32 = 2048;
+    if hi - lo == 1 || list.slab_start[hi] - list.slab_start[lo] < MIN_ROWS {
+        let (mut pairs, mut walls) = (pairs, walls);
+        for s in lo..hi {
+            let r = list.slab(s);
+            let np = list.start[r.end] as usize - list.start[r.start] as usize;
+            let nw = ctx.wall_start[r.end] as usize - ctx.wall_start[r.start] as usize;
+            let (p1, p2) = pairs.split(np);
+            let (w1, w2) = walls.split(nw);
+            if s % 2 == colour {
+                slab(ctx, s, p1, w1);
+            }
+            (pairs, walls) = (p2, w2);
         }
         return;
     }
@@ -732,11 +744,12 @@ const SAME_NORMAL: f64 = 0.984_807_753;
 ///
 /// A sphere on a mesh or polyline can be reported by several primitives of
 /// one wall at once: by a face and by its neighbours' shared edge or
-/// vertex, or by every triangle around a vertex. Contacts of one wall at
-/// one point or within 10 deg of one normal are one physical contact: the
-/// deepest of them is evaluated (a face before a shared feature when they
-/// tie), and it carries the group's history, so the tangential spring
-/// follows the sphere from one triangle to the next.
+/// vertex, or by every triangle around a vertex. A shared edge or vertex
+/// contact of one wall at the point or within 10 deg of the normal of
+/// another contact of that wall is the same physical contact (two faces
+/// never are): the deepest of the group is evaluated (a face before a
+/// shared feature when they tie), and it carries the group's history, so
+/// the tangential spring follows the sphere from one triangle to the next.
 #[inline(always)]
 fn wall_contacts<R: Rolling>(ctx: &PassCtx<R>, a: usize, w0: usize, ws: &mut Slots) {
     let inp = ctx.inp;
@@ -757,9 +770,9 @@ fn wall_contacts<R: Rolling>(ctx: &PassCtx<R>, a: usize, w0: usize, ws: &mut Slo
         p.material[a],
     );
     let dt = inp.dt;
-    // Groups: (representative slot, contact, live history slot).
-    // PERF: an uninitialised small vector; most spheres touch no wall.
-    let mut groups: heapless::Vec<(usize, PrimitiveContact, usize), MAX_FOUND> =
+    // Groups: (representative slot, contact, live history slot, whether
+    // a face is in it). PERF: an uninitialised small vector.
+    let mut groups: heapless::Vec<(usize, PrimitiveContact, usize, bool), MAX_FOUND> =
         heapless::Vec::new();
     let mut stale = false;
     for ks in 0..n_slots {
@@ -778,15 +791,31 @@ fn wall_contacts<R: Rolling>(ctx: &PassCtx<R>, a: usize, w0: usize, ws: &mut Slo
         let wall = inp.walls.prims[prim].wall;
         let live = ws.active[ks] & flag::TOUCH != 0;
         let tol2 = (1e-9 * ra) * (1e-9 * ra) + 1e-24;
-        let same = groups.iter().position(|&(k, g, _)| {
-            inp.walls.prims[wall_prim[w0 + k] as usize].wall == wall
-                && ((g.contact.point - pc.contact.point).norm_squared() <= tol2
-                    || g.contact.normal.dot(&pc.contact.normal) > SAME_NORMAL)
+        // Two faces are never one contact (a sphere in a concave kink
+        // touches both); a shared edge or vertex joins the contact it
+        // duplicates.
+        let face = !pc.shared_feature;
+        let same = groups.iter().position(|&(k, g, _, has_face)| {
+            let (q, gq) = (&pc.contact, &g.contact);
+            // A feature point in the plane of a touching face of the same
+            // wall (flat meshes: the neighbours' edges and vertices) is
+            // that face's contact, whatever the angle.
+            let in_plane = |a: &hoogoven_core::geometry::WallContact,
+                            b: &hoogoven_core::geometry::WallContact| {
+                ((a.point - b.point).dot(&b.normal)).abs() <= 1e-9 * ra
+            };
+            !(face && has_face)
+                && inp.walls.prims[wall_prim[w0 + k] as usize].wall == wall
+                && ((gq.point - q.point).norm_squared() <= tol2
+                    || gq.normal.dot(&q.normal) > SAME_NORMAL
+                    || (has_face && !g.shared_feature && in_plane(q, gq))
+                    || (face && in_plane(gq, q)))
         });
         match same {
             Some(g) => {
                 stale = true;
-                let (k, best, hist) = &mut groups[g];
+                let (k, best, hist, has_face) = &mut groups[g];
+                *has_face |= face;
                 let deeper = pc.contact.overlap > best.contact.overlap
                     || (pc.contact.overlap == best.contact.overlap
                         && best.shared_feature
@@ -801,14 +830,14 @@ fn wall_contacts<R: Rolling>(ctx: &PassCtx<R>, a: usize, w0: usize, ws: &mut Slo
             }
             // More than MAX_FOUND separate contacts: the rest are dropped.
             None => {
-                let _ = groups.push((ks, pc, if live { ks } else { usize::MAX }));
+                let _ = groups.push((ks, pc, if live { ks } else { usize::MAX }, face));
             }
         }
     }
     if stale {
         // Histories of slots that are not their group's representative
         // move to it (or are cleared).
-        for &(k, _, hist) in &groups {
+        for &(k, _, hist, _) in &groups {
             if hist != usize::MAX && hist != k {
                 ws.spring[k] = ws.spring[hist];
                 ws.predictor[k] = ws.predictor[hist];
@@ -829,7 +858,7 @@ fn wall_contacts<R: Rolling>(ctx: &PassCtx<R>, a: usize, w0: usize, ws: &mut Slo
             }
         }
     }
-    for &(ks, pc, _) in &groups {
+    for &(ks, pc, _, _) in &groups {
         let prim = wall_prim[w0 + ks] as usize;
         let c = pc.contact;
         let n = c.normal;

@@ -83,6 +83,7 @@ fn series_row(sim: &Simulation) -> [f64; 13] {
     let mb = &w.mass_balance;
     let removed =
         mb.removed_outlet + mb.removed_raceway + mb.removed_cohesive + mb.removed_out_of_domain;
+    let st = sim.stats();
     [
         sim.clock.time,
         sim.clock.step as f64,
@@ -90,11 +91,11 @@ fn series_row(sim: &Simulation) -> [f64; 13] {
         w.particles.owned() as f64,
         w.kinetic_energy(),
         w.potential_energy(),
-        sim.stats().elastic_energy,
-        sim.stats().max_overlap_ratio,
-        sim.stats().pair_contacts as f64,
-        sim.stats().wall_contacts as f64,
-        sim.stats().sliding as f64,
+        st.elastic_energy,
+        st.max_overlap_ratio,
+        st.pair_contacts as f64,
+        st.wall_contacts as f64,
+        st.sliding as f64,
         w.total_mass(),
         removed,
     ]

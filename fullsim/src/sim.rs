@@ -90,6 +90,8 @@ pub struct Simulation {
     calls: [Vec<usize>; 8],
     ref_pos: Vec<Vec3>,
     pub rebuilds: u64,
+    /// Wall time spent in list rebuilds (a part of the "neighbor" timer).
+    pub rebuild_time: Duration,
     force_rebuild: bool,
     primed: bool,
     /// History handed in by a restore, used by the next rebuild.
@@ -137,6 +139,7 @@ impl Simulation {
             calls,
             ref_pos: Vec::new(),
             rebuilds: 0,
+            rebuild_time: Duration::ZERO,
             force_rebuild: true,
             primed: false,
             carried_history: None,
@@ -226,7 +229,9 @@ impl Simulation {
             || max_displacement_sq(&self.world.particles.pos[..owned], &self.ref_pos) > half * half;
         self.timers.add("neighbor", t.elapsed());
         if self.force_rebuild || scheduled || moved || !self.world.pending.is_empty() {
+            let t = Instant::now();
             self.rebuild(None)?;
+            self.rebuild_time += t.elapsed();
         }
         self.forces()?;
         let t = Instant::now();

@@ -15,6 +15,7 @@
 //! Tolerances are stated at each assertion. Every scene uses fixed seeds.
 
 use hoogoven_core::contact::NormalForceLimit;
+use hoogoven_fullsim::force::SimdPath;
 use hoogoven_fullsim::bodies::{BodyInit, clump_mass_properties, world_inertia_times};
 use hoogoven_fullsim::effects::Effect;
 use hoogoven_fullsim::effects::clumps::ClumpEffect;
@@ -71,6 +72,7 @@ fn settings(dt: f64, skin: f64, threads: usize) -> SimSettings {
         check_every: 100,
         max_speed: 100.0,
         threads,
+        simd: hoogoven_fullsim::force::SimdPath::detect(),
     }
 }
 
@@ -243,49 +245,53 @@ fn engine_pairs(sim: &Simulation, lengths: [Option<f64>; 3]) -> BTreeSet<Pair> {
     let p = &sim.world.particles;
     let owned = p.owned();
     let l = &sim.contacts.list;
-    assert_eq!(l.start.len(), owned + 1, "one row per owned sphere");
+    let total = p.len();
+    assert_eq!(l.rows(), total, "one row per sphere, owned and ghost");
+    // Every sphere has exactly one row position, slab by slab, in
+    // increasing index within a slab.
+    let mut seen = vec![false; total];
+    for s in 0..l.slabs.count {
+        let rows = &l.slab_rows[l.slab(s)];
+        assert!(rows.windows(2).all(|w| w[0] < w[1]), "slab {s} not in index order");
+        for &a in rows {
+            assert!(!seen[a as usize], "sphere {a} in two rows");
+            seen[a as usize] = true;
+            assert_eq!(l.slabs.of(&p.pos[a as usize]), s as u32);
+        }
+    }
+    assert!(seen.iter().all(|&s| s), "a sphere has no row");
     let mut out = BTreeSet::new();
-    for i in 0..owned {
-        for k in l.range(i) {
-            let j = l.nbr[k] as usize;
-            let pair = if j < owned {
-                assert!(j > i, "owned pair ({i}, {j}) not in i < j order");
-                (i as u32, j as u32, [0; 3])
+    let src = |a: usize| {
+        if a < owned {
+            a
+        } else {
+            sim.world.ghost_src[a - owned] as usize
+        }
+    };
+    for a in 0..total {
+        for k in l.range(a) {
+            let b = l.nbr[k] as usize;
+            let (sa, sb) = (l.slabs.of(&p.pos[a]), l.slabs.of(&p.pos[b]));
+            // The pass writes only to its own slab and the next.
+            assert!(
+                (sa, a) < (sb, b) && sb <= sa + 1,
+                "pair ({a}, {b}) in slabs {sa}, {sb} breaks the slab order"
+            );
+            assert!(!(a >= owned && b >= owned), "ghost-ghost pair ({a}, {b})");
+            let pair = if a < owned && b < owned {
+                canonical(a as u32, b as u32, [0; 3])
             } else {
-                let src = sim.world.ghost_src[j - owned] as usize;
-                assert!(
-                    i < src,
-                    "ghost pair ({i}, ghost of {src}) breaks the i < src rule"
-                );
-                let d = p.pos[j] - p.pos[src];
+                let (o, g) = if a < owned { (a, b) } else { (b, a) };
+                let gs = src(g);
+                assert!(o < gs, "ghost pair ({o}, ghost of {gs}) breaks the i < src rule");
+                let d = p.pos[g] - p.pos[gs];
                 let img =
-                    [0, 1, 2].map(|a| lengths[a].map_or(0, |len| (d[a] / len).round() as i32));
-                canonical(i as u32, src as u32, img)
+                    [0, 1, 2].map(|ax| lengths[ax].map_or(0, |len| (d[ax] / len).round() as i32));
+                canonical(o as u32, gs as u32, img)
             };
             assert!(out.insert(pair), "pair {pair:?} listed twice");
         }
     }
-    // The transpose names every slot exactly once, under its second member,
-    // in increasing slot order.
-    let total = p.len();
-    assert_eq!(l.rev_start.len(), total + 1);
-    let mut seen = vec![false; l.slots()];
-    for j in 0..total {
-        let r = &l.rev_slot[l.rev_range(j)];
-        assert!(
-            r.windows(2).all(|w| w[0] < w[1]),
-            "transpose of {j} not in slot order"
-        );
-        for &k in r {
-            assert_eq!(l.nbr[k as usize] as usize, j);
-            assert!(!seen[k as usize]);
-            seen[k as usize] = true;
-        }
-    }
-    assert!(
-        seen.iter().all(|&s| s),
-        "a slot is missing from the transpose"
-    );
     out
 }
 
@@ -666,6 +672,12 @@ fn state_bits(sim: &Simulation) -> Vec<u64> {
         .chain(&c.roll)
         .chain(&c.wall_spring)
         .chain(&c.wall_roll);
+    let scalars: Vec<u64> = c
+        .predictor
+        .iter()
+        .chain(&c.wall_predictor)
+        .map(|x| x.to_bits())
+        .collect();
     let mut v: Vec<u64> = vectors
         .flat_map(|x| x.iter().map(|c| c.to_bits()).collect::<Vec<_>>())
         .collect();
@@ -674,15 +686,19 @@ fn state_bits(sim: &Simulation) -> Vec<u64> {
             .iter()
             .flat_map(|q| q.coords.iter().map(|c| c.to_bits()).collect::<Vec<_>>()),
     );
+    v.extend(scalars);
     v.extend_from_slice(&p.id[..n]);
     v
 }
 
+/// Same bits for 1, 2, 3 and 4 threads and for the portable and the AVX2
+/// force pass (where the processor has AVX2).
 #[test]
-fn same_bits_for_one_and_two_threads() {
+fn same_bits_for_any_thread_count_and_simd_path() {
     const STEPS: u64 = 2400;
-    let run = |threads: usize| {
+    let run_with = |threads: usize, simd: SimdPath| {
         let mut b = build(DETERMINISM_BED, Some(threads));
+        b.sim.settings.simd = simd;
         assert!(
             b.sim.world.particles.owned() > 1024,
             "the bed must span several work blocks"
@@ -705,9 +721,25 @@ fn same_bits_for_one_and_two_threads() {
         );
         (snapshots, b.sim.rebuilds, b.sim.stats().pair_contacts)
     };
+    let best = SimdPath::detect();
+    let run = |threads: usize| run_with(threads, best);
     let one = run(1);
     let two = run(2);
     let two_again = run(2);
+    for (threads, simd) in [
+        (3, best),
+        (4, best),
+        (1, SimdPath::Portable),
+        (2, SimdPath::Portable),
+    ] {
+        let other = run_with(threads, simd);
+        assert_eq!(
+            other.0, one.0,
+            "{threads} thread(s), {} path: not the bits of 1 thread, {} path",
+            simd.name(),
+            best.name()
+        );
+    }
     assert!(
         one.2 > 200,
         "too few contacts ({}) to exercise the force pass",

@@ -149,6 +149,7 @@ fn settings() -> SimSettings {
         check_every: 100,
         max_speed: 100.0,
         threads: 1,
+        simd: hoogoven_fullsim::force::SimdPath::detect(),
     }
 }
 

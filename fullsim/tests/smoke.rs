@@ -59,7 +59,7 @@ fn small_bed_settles() {
         "wall {:?} ke {} stats {:?}",
         t.elapsed(),
         b.sim.world.kinetic_energy(),
-        b.sim.stats
+        b.sim.stats()
     );
     let p = &b.sim.world.particles;
     let zmax = (0..p.owned())

@@ -429,12 +429,14 @@ pub fn watch(
 ) -> (Watch, Option<hoogoven_fullsim::effects::Anomaly>) {
     let total = |sim: &Simulation| {
         let e = energies(&sim.world);
+        let st = sim.stats();
         (
-            e.kinetic + e.potential + sim.stats().elastic_energy,
+            e.kinetic + e.potential + st.elastic_energy,
             e.kinetic,
+            st.max_overlap_ratio,
         )
     };
-    let (t0, k0) = total(sim);
+    let (t0, k0, _) = total(sim);
     let mut w = Watch {
         total_start: t0,
         total_max: t0,
@@ -450,12 +452,12 @@ pub fn watch(
             return (w, Some(a));
         }
         w.steps += 1;
-        let (t, k) = total(sim);
+        let (t, k, overlap) = total(sim);
         w.total_max = w.total_max.max(t);
         w.total_end = t;
         w.kinetic_max = w.kinetic_max.max(k);
         w.kinetic_end = k;
-        w.overlap_max = w.overlap_max.max(sim.stats().max_overlap_ratio);
+        w.overlap_max = w.overlap_max.max(overlap);
         let b = &sim.world.bodies;
         for q in &b.quat {
             w.quat_error_max = w.quat_error_max.max((q.quaternion().norm() - 1.0).abs());

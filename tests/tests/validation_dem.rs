@@ -237,6 +237,280 @@ fn restitution_low_e_at_builder_step() {
     );
 }
 
+// ------------------------------------------------- 1b. static equilibrium
+
+/// A sphere (d = 10 mm, G = 1e7 Pa, e = 0.1) released just above a plane
+/// under gravity, at step `dt` (None: the builder's). Returns (elastic
+/// contact force / weight, total contact force / weight,
+/// reported compressive force / weight) once it rests.
+fn resting_sphere(dt: Option<f64>) -> (f64, f64, f64) {
+    let d: f64 = 0.01;
+    let r = 0.5 * d;
+    let shear = 1e7;
+    let dt_line = dt.map_or(String::new(), |dt| format!("dt = {dt:e}"));
+    let text = format!(
+        r#"
+[scene]
+name = "resting"
+[run]
+steps = 1
+{dt_line}
+impact_speed = 0.1
+threads = 1
+[contact]
+rolling = "none"
+{mat}
+[[templates]]
+name = "ball"
+material = "m"
+diameter = {d}
+[[walls]]
+name = "plate"
+kind = "plane"
+material = "m"
+point = [0, 0, 0]
+normal = [0, 0, 1]
+[[insert]]
+template = "ball"
+method = "lattice"
+count = 1
+min = [0, 0, 0.01]
+max = [0.011, 0.011, 0.021]
+"#,
+        mat = material_block(shear, 0.1, 0.5, 0.0)
+    );
+    let mut b = build(&text, "resting.toml");
+    b.sim.world.particles.pos[0] = Vec3::new(0.0, 0.0, 1.0001 * r);
+    b.sim.world.particles.vel[0] = Vec3::zeros();
+    let weight = b.sim.world.particles.mass[0] * G;
+    let e_star = e_star_self(shear);
+    // Many contact periods: e = 0.1 damps the bounce by ~10x per period.
+    b.sim.run_steps(40_000).unwrap();
+    let p = &b.sim.world.particles;
+    let overlap = r - p.pos[0].z;
+    let elastic = hoogoven_core::contact::hertz_normal_force(e_star, r, overlap);
+    let total = p.force[0].z;
+    let reported: f64 = hoogoven_fullsim::effects::observe::sphere_compressive_forces(
+        &b.sim.world,
+        &b.sim.contacts,
+    )[0];
+    (elastic / weight, total / weight, reported / weight)
+}
+
+/// Issue 24, item 1: a resting contact carries exactly its elastic load.
+/// The dashpot predictor used to leave gravity and the other contacts out,
+/// so at rest it carried `F_el / (1 + h c_n / m*)` and the sphere sat
+/// deeper than Hertz says (elastic force 1.024 x the weight at e = 0.1).
+/// Now the elastic force (and the force observers report) equals the
+/// weight to 1e-9, at the builder's step and at 0.5 Rayleigh time.
+#[test]
+fn resting_sphere_carries_its_weight_exactly() {
+    let r: f64 = 0.005;
+    let t_r = rayleigh_time(r, DENSITY, 1e7, POISSON);
+    for dt in [None, Some(0.5 * t_r)] {
+        let (elastic, total, reported) = resting_sphere(dt);
+        eprintln!(
+            "resting sphere (dt {dt:?}): elastic / weight - 1 = {:+.2e}, total {:+.2e}, reported {:+.2e}",
+            elastic - 1.0,
+            total - 1.0,
+            reported - 1.0
+        );
+        for (what, v) in [("elastic", elastic), ("total", total), ("reported", reported)] {
+            assert!(
+                (v - 1.0).abs() < 1e-9,
+                "{what} contact force / weight = {v} at dt {dt:?} (tolerance 1e-9)"
+            );
+        }
+    }
+}
+
+/// Issue 24, item 1: a frictionless column of 2 000 spheres (10 x 10
+/// stacks of 20, d = 10 mm, e = 0.1, mu_s = 0 everywhere) settled on the
+/// floor of a frictionless box: the floor's reported force (the elastic
+/// force of every floor contact) equals the column's weight to 1e-6. The
+/// biased dashpot gave 1.024.
+#[test]
+fn frictionless_column_floor_force_equals_its_weight() {
+    let d: f64 = 0.01;
+    let text = format!(
+        r#"
+[scene]
+name = "column"
+[run]
+steps = 1
+impact_speed = 0.5
+threads = 1
+[contact]
+rolling = "none"
+{mat}
+[[templates]]
+name = "ball"
+material = "m"
+diameter = {d}
+[[walls]]
+name = "box"
+kind = "box"
+material = "m"
+min = [0, 0, 0]
+max = [0.12, 0.12, 0.6]
+open = ["+z"]
+[[insert]]
+template = "ball"
+method = "lattice"
+count = 2000
+min = [0, 0, 0]
+max = [0.12, 0.12, 0.6]
+"#,
+        mat = material_block(1e7, 0.1, 0.0, 0.0)
+    );
+    let mut b = build(&text, "column.toml");
+    assert_eq!(b.sim.world.particles.owned(), 2000, "the lattice holds 2000 spheres");
+    // Stacks of 20 spheres, 1 um apart, 10 um apart sideways.
+    for (i, x) in b.sim.world.particles.pos.iter_mut().enumerate() {
+        let (ix, iy, iz) = (i % 10, (i / 10) % 10, i / 100);
+        let r = 0.5 * d;
+        *x = Vec3::new(
+            r + 0.01001 * ix as f64,
+            r + 0.01001 * iy as f64,
+            r + 1e-6 + (d + 1e-6) * iz as f64,
+        );
+    }
+    let weight: f64 = b.sim.world.particles.mass.iter().sum::<f64>() * G;
+    b.sim.run_steps(60_000).unwrap();
+    let p = &b.sim.world.particles;
+    let e_star = e_star_self(1e7);
+    let floor: f64 = (0..p.owned())
+        .map(|i| {
+            let overlap = p.radius[i] - p.pos[i].z;
+            if overlap > 0.0 {
+                hoogoven_core::contact::hertz_normal_force(e_star, p.radius[i], overlap)
+            } else {
+                0.0
+            }
+        })
+        .sum();
+    let ke = b.sim.world.kinetic_energy();
+    eprintln!(
+        "frictionless column: floor force / weight - 1 = {:+.3e} (kinetic energy {ke:.2e} J)",
+        floor / weight - 1.0
+    );
+    assert!(
+        (floor / weight - 1.0).abs() < 1e-6,
+        "floor force {floor} N against the weight {weight} N (tolerance 1e-6)"
+    );
+}
+
+// ------------------------------------------------------- 1c. mesh features
+
+/// A sphere (d = 10 mm) launched at 45 deg (1 m/s down, 1 m/s along x)
+/// onto a floor, without gravity, first touching at `x0` [m] (y = `y0`).
+/// The floor is the plane z = 0, or (`mesh`) a flat mesh of 8 triangles
+/// over [-0.02, 0.02]^2: four squares each cut along its diagonal, so the
+/// interior vertex at the origin is shared by six triangles. Returns the
+/// rebound velocity and spin.
+fn oblique_impact(mesh: bool, shear: f64, x0: f64, y0: f64) -> (Vec3, Vec3) {
+    let d: f64 = 0.01;
+    let r = 0.5 * d;
+    let text = format!(
+        r#"
+gravity = [0, 0, 0]
+[scene]
+name = "oblique"
+[run]
+steps = 1
+impact_speed = 1.5
+threads = 1
+[contact]
+rolling = "none"
+{mat}
+[[templates]]
+name = "ball"
+material = "m"
+diameter = {d}
+[[walls]]
+name = "floor"
+kind = "plane"
+material = "m"
+point = [0, 0, 0]
+normal = [0, 0, 1]
+[[insert]]
+template = "ball"
+method = "lattice"
+count = 1
+min = [0, 0, 0.01]
+max = [0.011, 0.011, 0.021]
+"#,
+        mat = material_block(shear, 0.5, 0.3, 0.0)
+    );
+    let mut b = build(&text, "oblique.toml");
+    if mesh {
+        let walls = &mut b.sim.world.walls;
+        let material = walls.prims[0].material;
+        walls.prims.clear();
+        walls.names.clear();
+        let h = 0.02;
+        let v = |x: f64, y: f64| Vec3::new(x, y, 0.0);
+        let mut tris = Vec::new();
+        for (x, y) in [(-h, -h), (0.0, -h), (-h, 0.0), (0.0, 0.0)] {
+            let (a, bb, c, dd) = (v(x, y), v(x + h, y), v(x + h, y + h), v(x, y + h));
+            tris.push(WallShape::Triangle { a, b: bb, c });
+            tris.push(WallShape::Triangle { a, b: c, c: dd });
+        }
+        walls.add_wall("mesh", material, tris);
+    }
+    // Start 0.2 mm above the floor, timed to touch down at (x0, y0).
+    let gap = 0.0002;
+    b.sim.world.particles.pos[0] = Vec3::new(x0 - gap, y0, r + gap);
+    b.sim.world.particles.vel[0] = Vec3::new(1.0, 0.0, -1.0);
+    let sim = &mut b.sim;
+    let mut touched = false;
+    loop {
+        sim.run_steps(1).unwrap();
+        let z = sim.world.particles.pos[0].z;
+        touched |= z < r;
+        if touched && z > r + 1e-4 {
+            break;
+        }
+        assert!(sim.clock.step < 1_000_000, "the sphere never left the floor");
+    }
+    (sim.world.particles.vel[0], sim.world.particles.omega[0])
+}
+
+/// Issue 24, item 2: impacts and slides across a flat mesh's faces, edges
+/// and the interior vertex shared by six triangles rebound as off the
+/// plane, within 0.5 %, for a stiff and a soft material. The contacts of
+/// one wall at one point or normal are one contact: the deepest is
+/// evaluated and carries the group's history. The first contact found used
+/// to win and the others' springs were reset, 0.5 % (glass) and 13 %
+/// (G = 1e7 Pa) off at the vertex.
+#[test]
+fn mesh_features_rebound_as_the_plane() {
+    for shear in [2.5e10, 1e7] {
+        let (vp, wp) = oblique_impact(false, shear, 0.0, 0.005);
+        // Landing points: a face interior, the diagonal edge, the shared
+        // edge between squares, the interior vertex (slid across).
+        for (what, x0, y0) in [
+            ("face", -0.01, -0.013),
+            ("diagonal edge", -0.0101, -0.0101),
+            ("square edge", -0.0001, -0.01),
+            ("interior vertex", -0.00005, 0.0),
+            ("interior vertex, short contact", -0.000003, 0.0),
+        ] {
+            let (vm, wm) = oblique_impact(true, shear, x0, y0);
+            let rel = |a: Vec3, b: Vec3| (a - b).norm() / b.norm();
+            eprintln!(
+                "mesh {what}, G = {shear:e}: velocity off the plane's by {:.2e}, spin by {:.2e}",
+                rel(vm, vp),
+                rel(wm, wp)
+            );
+            assert!(
+                rel(vm, vp) < 5e-3 && rel(wm, wp) < 5e-3,
+                "{what} (G = {shear:e}): rebound {vm:?} / spin {wm:?} against the plane's {vp:?} / {wp:?}"
+            );
+        }
+    }
+}
+
 // ---------------------------------------------------------------- 2. incline
 
 struct Roll {

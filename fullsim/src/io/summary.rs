@@ -114,6 +114,7 @@ impl Summary {
         steps_run: u64,
     ) -> Self {
         let w = &sim.world;
+        let stats = sim.stats();
         let particles = w.particle_count();
         let mut observables = Map::new();
         for e in sim.effects() {
@@ -155,9 +156,9 @@ impl Summary {
             energy: Energy {
                 kinetic: w.kinetic_energy(),
                 potential: w.potential_energy(),
-                elastic: sim.stats().elastic_energy,
+                elastic: stats.elastic_energy,
             },
-            max_overlap_ratio: sim.stats().max_overlap_ratio,
+            max_overlap_ratio: stats.max_overlap_ratio,
             anomalies: sim.anomalies.clone(),
             warnings: filling_warnings(&observables),
             mass_balance: w.mass_balance.clone(),
