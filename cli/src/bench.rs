@@ -131,9 +131,10 @@ fn run_once(
     }
     let owned = built.sim.world.particles.owned().max(1);
     println!(
-        "memory: {} bytes of lists and history per sphere, {} bytes of sphere columns",
+        "memory: {} bytes of lists and history per sphere; {} bytes of sphere columns and {} of force scatter records",
         built.sim.contacts.bytes() / owned,
-        built.sim.world.particles.bytes_per_sphere()
+        built.sim.world.particles.bytes_per_sphere(),
+        built.sim.contacts.scatter_bytes() / owned
     );
     println!("state digest: {:016x}", state_digest(&built.sim));
     if let Some(f) = save {

@@ -465,8 +465,7 @@ impl ContactSet {
         }
     }
 
-    /// Bytes held by the lists and history per owned sphere (for `check`
-    /// and `bench`).
+    /// Bytes held by the lists and history (for `check` and `bench`).
     pub fn bytes(&self) -> usize {
         let v = std::mem::size_of::<Vec3>();
         let roll = if self.with_roll { v } else { 0 };
@@ -475,7 +474,13 @@ impl ContactSet {
             + self.list.slab_rows.len() * 4
             + self.wall_prim.len() * (4 + v + 8 + 1 + roll)
             + self.wall_start.len() * 4
-            + self.scatter.len() * std::mem::size_of::<crate::force::Scatter>()
+            + self.list.row_of.len() * 4
+    }
+
+    /// Bytes of the per-sphere force scatter records (a force column of
+    /// the pass, not list or history) per owned sphere.
+    pub fn scatter_bytes(&self) -> usize {
+        self.scatter.len() * std::mem::size_of::<crate::force::Scatter>()
     }
 }
 

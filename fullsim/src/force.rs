@@ -503,28 +503,31 @@ fn slab_body<R: Rolling>(ctx: &PassCtx<R>, s: usize, mut pairs: Slots, mut walls
         list.start[rows.start] as usize,
         ctx.wall_start[rows.start] as usize,
     );
-    TOUCHING.with_borrow_mut(|touching| {
-        touching.clear();
-        touching.resize(list.start[rows.end] as usize - p_base, [0; 3]);
-        let n = touching_pairs(ctx, rows.clone(), p_base, &mut pairs, touching);
-        // Every lane of every field is written before the kernel reads it.
-        let mut lanes = KernelLanes::<LANES>::default();
-        let mut batch = Batch {
-            n: 0,
-            slot: [0; LANES],
-            a: [0; LANES],
-            b: [0; LANES],
-        };
-        for chunk in touching[..n].chunks(LANES) {
-            batch.n = chunk.len();
-            for (l, e) in chunk.iter().enumerate() {
-                batch.slot[l] = e[0] as usize;
-                batch.a[l] = e[1] as usize;
-                batch.b[l] = e[2] as usize;
-            }
-            pair_batch(ctx, &batch, &mut pairs, &mut lanes);
+    // NOTE: the buffer is taken out of the thread-local and put back, not
+    // used inside a closure: a closure would not inherit this function's
+    // target features (the AVX2 path).
+    let mut touching = TOUCHING.with_borrow_mut(std::mem::take);
+    touching.clear();
+    touching.resize(list.start[rows.end] as usize - p_base, [0; 3]);
+    let n = touching_pairs(ctx, rows.clone(), p_base, &mut pairs, &mut touching);
+    // Every lane of every field is written before the kernel reads it.
+    let mut lanes = KernelLanes::<LANES>::default();
+    let mut batch = Batch {
+        n: 0,
+        slot: [0; LANES],
+        a: [0; LANES],
+        b: [0; LANES],
+    };
+    for chunk in touching[..n].chunks(LANES) {
+        batch.n = chunk.len();
+        for (l, e) in chunk.iter().enumerate() {
+            batch.slot[l] = e[0] as usize;
+            batch.a[l] = e[1] as usize;
+            batch.b[l] = e[2] as usize;
         }
-    });
+        pair_batch(ctx, &batch, &mut pairs, &mut lanes);
+    }
+    TOUCHING.with_borrow_mut(|t| *t = touching);
     for r in rows {
         let (w0, w1) = (ctx.wall_start[r] as usize, ctx.wall_start[r + 1] as usize);
         let a = list.slab_rows[r] as usize;
