@@ -79,6 +79,13 @@ pub fn run(args: &QueryArgs) -> Result<(), String> {
         serde_json::to_string_pretty(&value)
     }
     .map_err(|e| e.to_string())?;
-    println!("{text}");
-    Ok(())
+    // A reader that closed the pipe early (`| head -1`) has what it wanted:
+    // not an error, and never a panic.
+    use std::io::Write;
+    match writeln!(std::io::stdout(), "{text}") {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            Err(format!("cannot write the answer: {e}"))
+        }
+        _ => Ok(()),
+    }
 }

@@ -697,3 +697,109 @@ fn issue7_implicit_constant_torque_holds_or_opposes_without_reversing() {
         Vec3::zeros()
     );
 }
+
+/// The simulator's kernel (`contact_force`, per-pair constants) is the law
+/// of `hertz_mindlin_force_half_step` for a contact new this step, to
+/// round-off, in the normal, stick and gross-slip regimes, and its lanes
+/// give the bits of the one-lane form.
+#[test]
+fn kernel_matches_the_reference_law_and_its_lanes_agree() {
+    let p = soft_params(0.3, 0.4);
+    let c = PairConstants::new(&p, 0.0);
+    let dt = 1e-5;
+    let cases = [
+        (Vec3::new(0.0, 0.0, 1.0), 1e-4, Vec3::new(0.0, 0.0, 0.5), Vec3::zeros()),
+        (Vec3::new(0.6, 0.0, 0.8), 3e-5, Vec3::new(0.1, 0.02, 0.3), Vec3::new(1e-6, 0.0, -0.75e-6)),
+        (Vec3::new(0.0, 1.0, 0.0), 2e-4, Vec3::new(2.0, -0.1, 0.05), Vec3::new(3e-5, 0.0, 1e-5)),
+    ];
+    let mut lanes = KernelLanes::<4>::default();
+    let mut singles = Vec::new();
+    for (l, (n, overlap, v, spring)) in cases.iter().enumerate() {
+        let kin = kinematics(*n, *overlap, *v);
+        let mut s_ref = *spring;
+        let want = hertz_mindlin_force_half_step(&p, &kin, &mut s_ref, dt);
+        let inp = KernelInput {
+            normal: *n,
+            overlap: *overlap,
+            relative_velocity: *v,
+            r_eff: kin.r_eff,
+            m_eff: kin.m_eff,
+        };
+        let mut h = KernelHistory {
+            spring: *spring,
+            predictor: 0.0,
+        };
+        let got = contact_force(&c, &inp, &mut h, false, dt);
+        let scale = want.force.norm();
+        assert!(
+            (got.force - want.force).norm() <= 1e-12 * scale,
+            "case {l}: kernel {:?} against the law {:?}",
+            got.force,
+            want.force
+        );
+        assert!((h.spring - s_ref).norm() <= 1e-12 * s_ref.norm().max(1e-30));
+        assert_eq!(got.sliding, want.sliding, "case {l}: sliding");
+        singles.push((got, h));
+        for d in 0..3 {
+            lanes.n[d][l] = n[d];
+            lanes.v[d][l] = v[d];
+            lanes.spring[d][l] = spring[d];
+        }
+        lanes.overlap[l] = *overlap;
+        lanes.r_eff[l] = kin.r_eff;
+        lanes.m_eff[l] = kin.m_eff;
+        lanes.set_constants(l, &c);
+    }
+    // The fourth lane repeats the first.
+    for d in 0..3 {
+        lanes.n[d][3] = lanes.n[d][0];
+        lanes.v[d][3] = lanes.v[d][0];
+        lanes.spring[d][3] = lanes.spring[d][0];
+    }
+    lanes.overlap[3] = lanes.overlap[0];
+    lanes.r_eff[3] = lanes.r_eff[0];
+    lanes.m_eff[3] = lanes.m_eff[0];
+    lanes.set_constants(3, &c);
+    contact_force_lanes::<LibmSqrt, 4>(&mut lanes, dt);
+    for (l, (got, h)) in singles.iter().enumerate() {
+        for d in 0..3 {
+            assert_eq!(lanes.force[d][l].to_bits(), got.force[d].to_bits(), "lane {l}");
+            assert_eq!(lanes.spring[d][l].to_bits(), h.spring[d].to_bits(), "lane {l}");
+        }
+        assert_eq!(lanes.predictor[l].to_bits(), h.predictor.to_bits());
+    }
+}
+
+/// A carried resting contact: with the predictor of a contact at rest
+/// (`v_n = 0`, `q = -dt F_n / m*`), the kernel returns the elastic force
+/// exactly: the dashpot carries nothing at rest.
+#[test]
+fn kernel_resting_contact_carries_its_elastic_load() {
+    let p = soft_params(0.1, 0.4);
+    let c = PairConstants::new(&p, 0.0);
+    let dt = 2e-5;
+    let kin = kinematics(Vec3::new(0.0, 0.0, 1.0), 5e-5, Vec3::zeros());
+    let inp = KernelInput {
+        normal: kin.normal,
+        overlap: kin.overlap,
+        relative_velocity: Vec3::zeros(),
+        r_eff: kin.r_eff,
+        m_eff: kin.m_eff,
+    };
+    let f_el = hertz_normal_force(p.e_star, kin.r_eff, kin.overlap);
+    let mut h = KernelHistory {
+        spring: Vec3::zeros(),
+        predictor: -dt * f_el / kin.m_eff,
+    };
+    let got = contact_force(&c, &inp, &mut h, true, dt);
+    assert!(
+        (got.normal_force / f_el - 1.0).abs() < 1e-12,
+        "resting contact carries {} of its elastic {f_el} N",
+        got.normal_force
+    );
+    // Without the other forces in the predictor (a new contact's), the
+    // dashpot takes a share: the bias the kernel removes.
+    let mut h0 = KernelHistory::default();
+    let biased = contact_force(&c, &inp, &mut h0, false, dt);
+    assert!(biased.normal_force < 0.999 * f_el);
+}

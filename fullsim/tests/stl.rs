@@ -67,6 +67,22 @@ fn malformed_files_are_errors_that_name_the_line() {
     assert!(parse_stl(&[0xff, 0xfe, 0x00, 0x01], 1.0).is_err());
 }
 
+/// Issue 24, item 12: a binary STL with a NaN or infinite vertex, or with
+/// no triangles, is refused as the ASCII reader refuses it (a NaN triangle
+/// used to vanish silently and let spheres fall through).
+#[test]
+fn binary_stl_with_non_finite_vertices_or_no_triangles_is_refused() {
+    let good = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0]];
+    for bad in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+        let e = parse_stl(&binary(&[good, [[0.0, 0.0, 0.0], [bad, 0.0, 0.0], [1.0, 1.0, 0.0]]]), 1.0)
+            .unwrap_err();
+        assert!(e.contains("triangle 1") && e.contains("finite"), "{e}");
+    }
+    let e = parse_stl(&binary(&[]), 1.0).unwrap_err();
+    assert!(e.contains("no triangles"), "{e}");
+    assert!(parse_stl(&binary(&[good]), 1.0).is_ok());
+}
+
 #[test]
 fn a_sphere_rests_on_a_mesh_floor() {
     let dir = std::env::temp_dir().join(format!("hoogoven-stl-{}", std::process::id()));

@@ -35,7 +35,7 @@ pub fn parse_stl(bytes: &[u8], scale: f64) -> Result<Vec<[Vec3; 3]>, String> {
     if bytes.len() >= 84 {
         let n = u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as usize;
         if n.checked_mul(50).and_then(|b| b.checked_add(84)) == Some(bytes.len()) {
-            return Ok(parse_binary(bytes, n, scale));
+            return parse_binary(bytes, n, scale);
         }
     }
     let text = std::str::from_utf8(bytes).map_err(|_| {
@@ -44,7 +44,10 @@ pub fn parse_stl(bytes: &[u8], scale: f64) -> Result<Vec<[Vec3; 3]>, String> {
     parse_ascii(text, scale)
 }
 
-fn parse_binary(bytes: &[u8], n: usize, scale: f64) -> Vec<[Vec3; 3]> {
+fn parse_binary(bytes: &[u8], n: usize, scale: f64) -> Result<Vec<[Vec3; 3]>, String> {
+    if n == 0 {
+        return Err("binary STL with no triangles (its header counts 0)".into());
+    }
     let f = |o: usize| {
         f32::from_le_bytes([bytes[o], bytes[o + 1], bytes[o + 2], bytes[o + 3]]) as f64 * scale
     };
@@ -53,7 +56,15 @@ fn parse_binary(bytes: &[u8], n: usize, scale: f64) -> Vec<[Vec3; 3]> {
             let base = 84 + 50 * t + 12;
             let v =
                 |k: usize| Vec3::new(f(base + 12 * k), f(base + 12 * k + 4), f(base + 12 * k + 8));
-            [v(0), v(1), v(2)]
+            let tri = [v(0), v(1), v(2)];
+            if tri.iter().all(|p| p.iter().all(|c| c.is_finite())) {
+                Ok(tri)
+            } else {
+                Err(format!(
+                    "triangle {t} (binary): vertex coordinates must be finite, found {:?}",
+                    tri.map(|p| [p.x, p.y, p.z])
+                ))
+            }
         })
         .collect()
 }
