@@ -718,7 +718,7 @@ fn kernel_matches_the_reference_law_and_its_lanes_agree() {
         let kin = kinematics(*n, *overlap, *v);
         let mut s_ref = *spring;
         let want = hertz_mindlin_force_half_step(&p, &kin, &mut s_ref, dt);
-        let inp = KernelInput {
+        let inp = ContactKinematics {
             normal: *n,
             overlap: *overlap,
             relative_velocity: *v,
@@ -779,7 +779,7 @@ fn kernel_resting_contact_carries_its_elastic_load() {
     let c = PairConstants::new(&p, 0.0);
     let dt = 2e-5;
     let kin = kinematics(Vec3::new(0.0, 0.0, 1.0), 5e-5, Vec3::zeros());
-    let inp = KernelInput {
+    let inp = ContactKinematics {
         normal: kin.normal,
         overlap: kin.overlap,
         relative_velocity: Vec3::zeros(),

@@ -22,10 +22,10 @@
 use crate::Vec3;
 use crate::contacts::{ContactSet, flag};
 use crate::materials::MaterialTable;
-use crate::particles::ParticleSet;
+use crate::particles::{NO_BODY, ParticleSet};
 use crate::walls::{PrimitiveContact, WallSet};
 use hoogoven_core::contact::{
-    EpsdContact, KernelHistory, KernelInput, KernelLanes, PairConstants, Sqrt,
+    ContactKinematics, EpsdContact, KernelHistory, KernelLanes, PairConstants, Sqrt,
     contact_force_lanes, contact_force_with, epsd_rolling_inertia, epsd_rolling_stiffness,
     hertz_normal_force,
 };
@@ -118,20 +118,24 @@ pub struct ForceInputs<'a> {
 trait Rolling: Sync {
     /// Whether constant-torque limits are gathered.
     const LIMIT: bool;
-    /// Rolling torque on i of one contact (`j = None`: a wall).
+    /// Rolling torque on i of one contact (`j = None`: a wall); none by
+    /// default.
     #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
     fn torque(
         &self,
-        mu_r: f64,
-        out: &hoogoven_core::contact::KernelOutput,
-        overlap: f64,
-        r_eff: f64,
-        n: &Vec3,
-        i: Side,
-        j: Option<Side>,
-        spring: &mut Vec3,
-        dt: f64,
-    ) -> Vec3;
+        _mu_r: f64,
+        _out: &hoogoven_core::contact::KernelOutput,
+        _overlap: f64,
+        _r_eff: f64,
+        _n: &Vec3,
+        _i: Side,
+        _j: Option<Side>,
+        _spring: &mut Vec3,
+        _dt: f64,
+    ) -> Vec3 {
+        Vec3::zeros()
+    }
 }
 
 /// One body of a contact, as the rolling models see it.
@@ -145,21 +149,6 @@ struct Side {
 struct NoRolling;
 impl Rolling for NoRolling {
     const LIMIT: bool = false;
-    #[inline(always)]
-    fn torque(
-        &self,
-        _: f64,
-        _: &hoogoven_core::contact::KernelOutput,
-        _: f64,
-        _: f64,
-        _: &Vec3,
-        _: Side,
-        _: Option<Side>,
-        _: &mut Vec3,
-        _: f64,
-    ) -> Vec3 {
-        Vec3::zeros()
-    }
 }
 
 /// NOTE: the constant torque is resolved per body after the pass from the
@@ -167,21 +156,6 @@ impl Rolling for NoRolling {
 struct ConstantTorque;
 impl Rolling for ConstantTorque {
     const LIMIT: bool = true;
-    #[inline(always)]
-    fn torque(
-        &self,
-        _: f64,
-        _: &hoogoven_core::contact::KernelOutput,
-        _: f64,
-        _: f64,
-        _: &Vec3,
-        _: Side,
-        _: Option<Side>,
-        _: &mut Vec3,
-        _: f64,
-    ) -> Vec3 {
-        Vec3::zeros()
-    }
 }
 
 struct Epsd(f64);
@@ -621,7 +595,14 @@ fn pair_batch<R: Rolling>(
         ma[l] = p.mass[a];
         mb[l] = p.mass[b];
         k.predictor[l] = pairs.predictor[ks];
-        k.carried[l] = pairs.active[ks] & flag::TOUCH != 0;
+        // NOTE: the predictor's estimate of the other forces takes this
+        // contact's own share as `F_n / m*`, exact for spheres; a clump
+        // member's contact point also moves by the body's rotation, which
+        // that share leaves out, so clump contacts predict from their own
+        // force alone (and keep the old static bias, see docs/performance.md).
+        k.carried[l] = pairs.active[ks] & flag::TOUCH != 0
+            && p.body[a] == NO_BODY
+            && p.body[b] == NO_BODY;
         k.set_constants(l, inp.materials.constants(p.material[a], p.material[b]));
     }
     // Geometry: normal, overlap, lever arms, contact-point velocity.
@@ -753,6 +734,10 @@ const SAME_NORMAL: f64 = 0.984_807_753;
 /// never are): the deepest of the group is evaluated (a face before a
 /// shared feature when they tie), and it carries the group's history, so
 /// the tangential spring follows the sphere from one triangle to the next.
+/// NOTE: a neighbour's edge more than 10 deg off the face normal (deep
+/// overlaps of soft spheres near a diagonal) is still a second contact;
+/// merging every edge in a touching face's plane changed the Beverloo
+/// discharge test from -11.7 % to -18.2 % and is left for its own study.
 #[inline(always)]
 fn wall_contacts<R: Rolling>(ctx: &PassCtx<R>, a: usize, w0: usize, ws: &mut Slots) {
     let inp = ctx.inp;
@@ -800,19 +785,10 @@ fn wall_contacts<R: Rolling>(ctx: &PassCtx<R>, a: usize, w0: usize, ws: &mut Slo
         let face = !pc.shared_feature;
         let same = groups.iter().position(|&(k, g, _, has_face)| {
             let (q, gq) = (&pc.contact, &g.contact);
-            // A feature point in the plane of a touching face of the same
-            // wall (flat meshes: the neighbours' edges and vertices) is
-            // that face's contact, whatever the angle.
-            let in_plane = |a: &hoogoven_core::geometry::WallContact,
-                            b: &hoogoven_core::geometry::WallContact| {
-                ((a.point - b.point).dot(&b.normal)).abs() <= 1e-9 * ra
-            };
             !(face && has_face)
                 && inp.walls.prims[wall_prim[w0 + k] as usize].wall == wall
                 && ((gq.point - q.point).norm_squared() <= tol2
-                    || gq.normal.dot(&q.normal) > SAME_NORMAL
-                    || (has_face && !g.shared_feature && in_plane(q, gq))
-                    || (face && in_plane(gq, q)))
+                    || gq.normal.dot(&q.normal) > SAME_NORMAL)
         });
         match same {
             Some(g) => {
@@ -866,7 +842,7 @@ fn wall_contacts<R: Rolling>(ctx: &PassCtx<R>, a: usize, w0: usize, ws: &mut Slo
         let c = pc.contact;
         let n = c.normal;
         let arm = (c.point - xa).norm();
-        let kin = KernelInput {
+        let kin = ContactKinematics {
             normal: n,
             overlap: c.overlap,
             relative_velocity: va + (wa * arm).cross(&n),
@@ -874,7 +850,7 @@ fn wall_contacts<R: Rolling>(ctx: &PassCtx<R>, a: usize, w0: usize, ws: &mut Slo
             m_eff: ma,
         };
         let k = inp.materials.constants(mata, inp.walls.prims[prim].material);
-        let carried = ws.active[ks] & flag::TOUCH != 0;
+        let carried = ws.active[ks] & flag::TOUCH != 0 && p.body[a] == NO_BODY;
         let mut h = KernelHistory {
             spring: ws.spring[ks],
             predictor: ws.predictor[ks],

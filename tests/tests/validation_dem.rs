@@ -105,29 +105,18 @@ fn e_star_self(shear: f64) -> f64 {
 
 // ---------------------------------------------------------------- 1. restitution
 
-struct Bounce {
-    restitution: f64,
-    dt_over_rayleigh: f64,
-    steps_per_contact: f64,
-}
-
-/// A sphere (d = 10 mm, G = 1e7 Pa) launched at 1 m/s onto a plane without
-/// gravity; returns rebound / impact normal speed. `dt = None`: the builder's step.
-fn bounce(e: f64, dt: Option<f64>) -> Bounce {
-    let d: f64 = 0.01;
-    let r = 0.5 * d;
-    let v0 = 1.0;
-    let shear = 1e7;
-    let dt_line = dt.map_or(String::new(), |dt| format!("dt = {dt:e}"));
-    let text = format!(
+/// A scene of one sphere of diameter `d` [m] above the plane z = 0 (one
+/// material "m"); `head` goes before `[scene]` (e.g. a gravity line),
+/// `run` into `[run]` (the step, the impact speed).
+fn sphere_on_plane_scene(name: &str, head: &str, run: &str, mat: &str, d: f64) -> String {
+    format!(
         r#"
-gravity = [0, 0, 0]
+{head}
 [scene]
-name = "restitution"
+name = "{name}"
 [run]
 steps = 1
-{dt_line}
-impact_speed = {v0}
+{run}
 threads = 1
 [contact]
 rolling = "none"
@@ -149,8 +138,31 @@ method = "lattice"
 count = 1
 min = [0, 0, 0.01]
 max = [0.011, 0.011, 0.021]
-"#,
-        mat = material_block(shear, e, 0.5, 0.0)
+"#
+    )
+}
+
+
+struct Bounce {
+    restitution: f64,
+    dt_over_rayleigh: f64,
+    steps_per_contact: f64,
+}
+
+/// A sphere (d = 10 mm, G = 1e7 Pa) launched at 1 m/s onto a plane without
+/// gravity; returns rebound / impact normal speed. `dt = None`: the builder's step.
+fn bounce(e: f64, dt: Option<f64>) -> Bounce {
+    let d: f64 = 0.01;
+    let r = 0.5 * d;
+    let v0 = 1.0;
+    let shear = 1e7;
+    let dt_line = dt.map_or(String::new(), |dt| format!("dt = {dt:e}"));
+    let text = sphere_on_plane_scene(
+        "restitution",
+        "gravity = [0, 0, 0]",
+        &format!("{dt_line}\nimpact_speed = {v0}"),
+        &material_block(shear, e, 0.5, 0.0),
+        d,
     );
     let mut b = build(&text, "restitution.toml");
     b.sim.world.particles.pos[0] = Vec3::new(0.0, 0.0, 1.2 * r);
@@ -248,36 +260,12 @@ fn resting_sphere(dt: Option<f64>) -> (f64, f64, f64) {
     let r = 0.5 * d;
     let shear = 1e7;
     let dt_line = dt.map_or(String::new(), |dt| format!("dt = {dt:e}"));
-    let text = format!(
-        r#"
-[scene]
-name = "resting"
-[run]
-steps = 1
-{dt_line}
-impact_speed = 0.1
-threads = 1
-[contact]
-rolling = "none"
-{mat}
-[[templates]]
-name = "ball"
-material = "m"
-diameter = {d}
-[[walls]]
-name = "plate"
-kind = "plane"
-material = "m"
-point = [0, 0, 0]
-normal = [0, 0, 1]
-[[insert]]
-template = "ball"
-method = "lattice"
-count = 1
-min = [0, 0, 0.01]
-max = [0.011, 0.011, 0.021]
-"#,
-        mat = material_block(shear, 0.1, 0.5, 0.0)
+    let text = sphere_on_plane_scene(
+        "resting",
+        "",
+        &format!("{dt_line}\nimpact_speed = 0.1"),
+        &material_block(shear, 0.1, 0.5, 0.0),
+        d,
     );
     let mut b = build(&text, "resting.toml");
     b.sim.world.particles.pos[0] = Vec3::new(0.0, 0.0, 1.0001 * r);
@@ -411,36 +399,12 @@ max = [0.12, 0.12, 0.6]
 fn oblique_impact(mesh: bool, shear: f64, x0: f64, y0: f64) -> (Vec3, Vec3) {
     let d: f64 = 0.01;
     let r = 0.5 * d;
-    let text = format!(
-        r#"
-gravity = [0, 0, 0]
-[scene]
-name = "oblique"
-[run]
-steps = 1
-impact_speed = 1.5
-threads = 1
-[contact]
-rolling = "none"
-{mat}
-[[templates]]
-name = "ball"
-material = "m"
-diameter = {d}
-[[walls]]
-name = "floor"
-kind = "plane"
-material = "m"
-point = [0, 0, 0]
-normal = [0, 0, 1]
-[[insert]]
-template = "ball"
-method = "lattice"
-count = 1
-min = [0, 0, 0.01]
-max = [0.011, 0.011, 0.021]
-"#,
-        mat = material_block(shear, 0.5, 0.3, 0.0)
+    let text = sphere_on_plane_scene(
+        "oblique",
+        "gravity = [0, 0, 0]",
+        "impact_speed = 1.5",
+        &material_block(shear, 0.5, 0.3, 0.0),
+        d,
     );
     let mut b = build(&text, "oblique.toml");
     if mesh {

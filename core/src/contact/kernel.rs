@@ -26,7 +26,7 @@
 //! spring exists.
 
 use crate::Vec3;
-use crate::contact::hertz::{HertzMindlinParams, NormalForceLimit};
+use crate::contact::hertz::{ContactKinematics, HertzMindlinParams, NormalForceLimit};
 
 /// `2 sqrt(5/6)`, the damping factor of the Tsuji / EDEM Hertz model.
 const DAMPING_FACTOR: f64 = 1.825_741_858_350_553_8;
@@ -65,21 +65,6 @@ impl PairConstants {
             non_attractive: hm.limit == NormalForceLimit::NonAttractive,
         }
     }
-}
-
-/// One contact as the kernel sees it, from body i.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct KernelInput {
-    /// Unit normal from i to j [-].
-    pub normal: Vec3,
-    /// Overlap `delta > 0` [m].
-    pub overlap: f64,
-    /// Velocity of i's contact point minus j's at the half step [m/s].
-    pub relative_velocity: Vec3,
-    /// Effective radius R* [m].
-    pub r_eff: f64,
-    /// Effective mass m* [kg].
-    pub m_eff: f64,
 }
 
 /// What the kernel returns of one contact.
@@ -201,7 +186,7 @@ impl<const L: usize> KernelLanes<L> {
 #[inline(always)]
 pub fn contact_force(
     c: &PairConstants,
-    inp: &KernelInput,
+    inp: &ContactKinematics,
     hist: &mut KernelHistory,
     carried: bool,
     dt: f64,
@@ -213,7 +198,7 @@ pub fn contact_force(
 #[inline(always)]
 pub fn contact_force_with<S: Sqrt>(
     c: &PairConstants,
-    inp: &KernelInput,
+    inp: &ContactKinematics,
     hist: &mut KernelHistory,
     carried: bool,
     dt: f64,
