@@ -724,20 +724,32 @@ const MAX_FOUND: usize = 16;
 /// contact (cos 10 deg).
 const SAME_NORMAL: f64 = 0.984_807_753;
 
+/// Clears the history of wall slot `ks`.
+#[inline(always)]
+fn clear_wall_slot(ws: &mut Slots, ks: usize) {
+    if ws.active[ks] != 0 {
+        ws.active[ks] = 0;
+        ws.spring[ks] = Vec3::zeros();
+        ws.predictor[ks] = 0.0;
+        if !ws.roll.is_empty() {
+            ws.roll[ks] = Vec3::zeros();
+        }
+    }
+}
+
 /// The wall contacts of owned sphere `a`.
 ///
-/// A sphere on a mesh or polyline can be reported by several primitives of
-/// one wall at once: by a face and by its neighbours' shared edge or
-/// vertex, or by every triangle around a vertex. A shared edge or vertex
-/// contact of one wall at the point or within 10 deg of the normal of
-/// another contact of that wall is the same physical contact (two faces
-/// never are): the deepest of the group is evaluated (a face before a
-/// shared feature when they tie), and it carries the group's history, so
-/// the tangential spring follows the sphere from one triangle to the next.
-/// NOTE: a neighbour's edge more than 10 deg off the face normal (deep
-/// overlaps of soft spheres near a diagonal) is still a second contact;
-/// merging every edge in a touching face's plane changed the Beverloo
-/// discharge test from -11.7 % to -18.2 % and is left for its own study.
+/// A sphere on a mesh or polyline can be reported twice: by a face and by
+/// the shared edge or vertex of a neighbour. Faces are taken first; an
+/// edge or vertex contact of the same wall is dropped when it sits at an
+/// accepted contact point or points within 10 deg of an accepted normal
+/// (the neighbour's edge just behind a face). Two faces are two contacts.
+/// NOTE: issue 24 item 2 is open: a dropped contact's spring is reset, so
+/// the tangential history does not follow a sphere from one triangle to the
+/// next. Carrying it (the deepest of a group evaluated with the group's
+/// history) raised the angle of repose at mu_r = 0.1 from 30 to 44.6 deg,
+/// and merging edges by the face's plane moved the Beverloo discharge from
+/// -11.7 % to -18.2 %: both want their own study (docs/performance.md).
 #[inline(always)]
 fn wall_contacts<R: Rolling>(ctx: &PassCtx<R>, a: usize, w0: usize, ws: &mut Slots) {
     let inp = ctx.inp;
@@ -758,86 +770,47 @@ fn wall_contacts<R: Rolling>(ctx: &PassCtx<R>, a: usize, w0: usize, ws: &mut Slo
         p.material[a],
     );
     let dt = inp.dt;
-    // Groups: (representative slot, contact, live history slot, whether
-    // a face is in it). PERF: an uninitialised small vector.
-    let mut groups: heapless::Vec<(usize, PrimitiveContact, usize, bool), MAX_FOUND> =
-        heapless::Vec::new();
-    let mut stale = false;
+    // Touching primitives, faces first; an edge or vertex contact of a wall
+    // is dropped (and its history cleared) when it sits at an accepted
+    // contact's point or within 10 deg of an accepted normal of that wall.
+    // PERF: uninitialised small vectors; most spheres touch no wall.
+    let mut found: heapless::Vec<(usize, PrimitiveContact), MAX_FOUND> = heapless::Vec::new();
     for ks in 0..n_slots {
         let prim = wall_prim[w0 + ks] as usize;
-        let Some(pc) = inp.walls.contact(prim, &xa, ra) else {
-            if ws.active[ks] != 0 {
-                ws.active[ks] = 0;
-                ws.spring[ks] = Vec3::zeros();
-                ws.predictor[ks] = 0.0;
-                if !ws.roll.is_empty() {
-                    ws.roll[ks] = Vec3::zeros();
+        match inp.walls.contact(prim, &xa, ra) {
+            Some(pc) => {
+                if found.push((ks, pc)).is_err() {
+                    // More than MAX_FOUND touching primitives: the rest are
+                    // dropped.
+                    clear_wall_slot(ws, ks);
                 }
             }
-            continue;
-        };
-        let wall = inp.walls.prims[prim].wall;
-        let live = ws.active[ks] & flag::TOUCH != 0;
-        let tol2 = (1e-9 * ra) * (1e-9 * ra) + 1e-24;
-        // Two faces are never one contact (a sphere in a concave kink
-        // touches both); a shared edge or vertex joins the contact it
-        // duplicates.
-        let face = !pc.shared_feature;
-        let same = groups.iter().position(|&(k, g, _, has_face)| {
-            let (q, gq) = (&pc.contact, &g.contact);
-            !(face && has_face)
-                && inp.walls.prims[wall_prim[w0 + k] as usize].wall == wall
-                && ((gq.point - q.point).norm_squared() <= tol2
-                    || gq.normal.dot(&q.normal) > SAME_NORMAL)
-        });
-        match same {
-            Some(g) => {
-                stale = true;
-                let (k, best, hist, has_face) = &mut groups[g];
-                *has_face |= face;
-                let deeper = pc.contact.overlap > best.contact.overlap
-                    || (pc.contact.overlap == best.contact.overlap
-                        && best.shared_feature
-                        && !pc.shared_feature);
-                if live && *hist == usize::MAX {
-                    *hist = ks;
-                }
-                if deeper {
-                    *k = ks;
-                    *best = pc;
-                }
-            }
-            // More than MAX_FOUND separate contacts: the rest are dropped.
-            None => {
-                let _ = groups.push((ks, pc, if live { ks } else { usize::MAX }, face));
-            }
+            None => clear_wall_slot(ws, ks),
         }
     }
-    if stale {
-        // Histories of slots that are not their group's representative
-        // move to it (or are cleared).
-        for &(k, _, hist, _) in &groups {
-            if hist != usize::MAX && hist != k {
-                ws.spring[k] = ws.spring[hist];
-                ws.predictor[k] = ws.predictor[hist];
-                ws.active[k] = ws.active[hist];
-                if !ws.roll.is_empty() {
-                    ws.roll[k] = ws.roll[hist];
+    let mut groups: heapless::Vec<(usize, PrimitiveContact), MAX_FOUND> = heapless::Vec::new();
+    let tol2 = (1e-9 * ra) * (1e-9 * ra) + 1e-24;
+    for shared_pass in [false, true] {
+        for &(ks, pc) in &found {
+            if pc.shared_feature != shared_pass {
+                continue;
+            }
+            let wall = inp.walls.prims[wall_prim[w0 + ks] as usize].wall;
+            if shared_pass {
+                let duplicate = groups.iter().any(|(k, g)| {
+                    inp.walls.prims[wall_prim[w0 + k] as usize].wall == wall
+                        && ((g.contact.point - pc.contact.point).norm_squared() <= tol2
+                            || g.contact.normal.dot(&pc.contact.normal) > SAME_NORMAL)
+                });
+                if duplicate {
+                    clear_wall_slot(ws, ks);
+                    continue;
                 }
             }
-        }
-        for ks in 0..n_slots {
-            if ws.active[ks] != 0 && !groups.iter().any(|g| g.0 == ks) {
-                ws.active[ks] = 0;
-                ws.spring[ks] = Vec3::zeros();
-                ws.predictor[ks] = 0.0;
-                if !ws.roll.is_empty() {
-                    ws.roll[ks] = Vec3::zeros();
-                }
-            }
+            let _ = groups.push((ks, pc));
         }
     }
-    for &(ks, pc, _, _) in &groups {
+    for &(ks, pc) in &groups {
         let prim = wall_prim[w0 + ks] as usize;
         let c = pc.contact;
         let n = c.normal;

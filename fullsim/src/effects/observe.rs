@@ -70,11 +70,10 @@ pub const FORCE_BIN_MIN: f64 = 1e-4;
 pub const FORCE_BINS_PER_DECADE: usize = 4;
 pub const FORCE_BINS: usize = 36;
 
-/// Compressive force of every owned sphere [N]: the sum of the normal
-/// force magnitudes of its contacts touching in the last force pass (pairs:
-/// elastic plus dashpot at the end-of-step velocity; walls: the elastic
-/// force of the deepest contact per wall). At rest the dashpot carries
-/// nothing and a contact carries exactly its elastic force.
+/// Compressive force of every owned sphere [N]: the sum of the elastic
+/// normal force magnitudes of its contacts touching in the last force pass
+/// (pairs, and the deepest contact per wall). A resting contact carries
+/// exactly its elastic force (the dashpot carries nothing at rest).
 pub fn sphere_compressive_forces(world: &World, contacts: &ContactSet) -> Vec<f64> {
     let p = &world.particles;
     let owned = p.owned();
@@ -102,16 +101,8 @@ pub fn sphere_compressive_forces(world: &World, contacts: &ContactSet) -> Vec<f6
                 if overlap <= 0.0 || dist <= 0.0 {
                     continue;
                 }
-                // The normal force of the contact at the end of the step:
-                // elastic plus the dashpot on the normal velocity now (what
-                // the pass's predictor aims at).
-                let c = world.materials.constants(p.material[a], p.material[b]);
-                let r_eff = p.radius[a] * p.radius[b] / rsum;
-                let (ma, mb) = (p.mass[a], p.mass[b]);
-                let root = (r_eff * overlap).sqrt();
-                let damping = c.d_n * (root * ma * mb / (ma + mb)).sqrt();
-                let v_n = (p.vel[a] - p.vel[b]).dot(&d) / dist;
-                let fnorm = (c.k_el * root * overlap + damping * v_n).abs();
+                let e = world.materials.pair(p.material[a], p.material[b]).hm.e_star;
+                let fnorm = hertz_normal_force(e, p.radius[a] * p.radius[b] / rsum, overlap);
                 f[src(a)] += fnorm;
                 f[src(b)] += fnorm;
             }
