@@ -469,6 +469,26 @@ std::thread_local! {
     static TOUCHING: std::cell::RefCell<Vec<[u32; 3]>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
+/// Gives every worker thread of the current pool a touching-pair buffer
+/// for the largest slab of `list`, so that no step allocates one (called
+/// at list rebuilds).
+pub(crate) fn reserve_touching(list: &crate::neighbor::NeighborList) {
+    let nslab = list.slab_start.len().saturating_sub(1);
+    let largest = (0..nslab)
+        .map(|s| {
+            let r = list.slab(s);
+            list.start[r.end] as usize - list.start[r.start] as usize
+        })
+        .max()
+        .unwrap_or(0);
+    rayon::broadcast(|_| {
+        TOUCHING.with_borrow_mut(|t| {
+            t.clear();
+            t.reserve(largest);
+        })
+    });
+}
+
 #[inline(always)]
 fn slab_body<R: Rolling>(ctx: &PassCtx<R>, s: usize, mut pairs: Slots, mut walls: Slots) {
     let list = ctx.list;

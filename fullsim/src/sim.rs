@@ -376,6 +376,7 @@ impl Simulation {
             &carried,
             &old_of,
         );
+        crate::force::reserve_touching(&self.contacts.list);
         let owned = self.world.particles.owned();
         self.ref_pos.clear();
         self.ref_pos
