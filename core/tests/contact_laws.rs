@@ -708,9 +708,24 @@ fn kernel_matches_the_reference_law_and_its_lanes_agree() {
     let c = PairConstants::new(&p, 0.0);
     let dt = 1e-5;
     let cases = [
-        (Vec3::new(0.0, 0.0, 1.0), 1e-4, Vec3::new(0.0, 0.0, 0.5), Vec3::zeros()),
-        (Vec3::new(0.6, 0.0, 0.8), 3e-5, Vec3::new(0.1, 0.02, 0.3), Vec3::new(1e-6, 0.0, -0.75e-6)),
-        (Vec3::new(0.0, 1.0, 0.0), 2e-4, Vec3::new(2.0, -0.1, 0.05), Vec3::new(3e-5, 0.0, 1e-5)),
+        (
+            Vec3::new(0.0, 0.0, 1.0),
+            1e-4,
+            Vec3::new(0.0, 0.0, 0.5),
+            Vec3::zeros(),
+        ),
+        (
+            Vec3::new(0.6, 0.0, 0.8),
+            3e-5,
+            Vec3::new(0.1, 0.02, 0.3),
+            Vec3::new(1e-6, 0.0, -0.75e-6),
+        ),
+        (
+            Vec3::new(0.0, 1.0, 0.0),
+            2e-4,
+            Vec3::new(2.0, -0.1, 0.05),
+            Vec3::new(3e-5, 0.0, 1e-5),
+        ),
     ];
     let mut lanes = KernelLanes::<4>::default();
     let mut singles = Vec::new();
@@ -763,8 +778,16 @@ fn kernel_matches_the_reference_law_and_its_lanes_agree() {
     contact_force_lanes::<LibmSqrt, 4>(&mut lanes, dt);
     for (l, (got, h)) in singles.iter().enumerate() {
         for d in 0..3 {
-            assert_eq!(lanes.force[d][l].to_bits(), got.force[d].to_bits(), "lane {l}");
-            assert_eq!(lanes.spring[d][l].to_bits(), h.spring[d].to_bits(), "lane {l}");
+            assert_eq!(
+                lanes.force[d][l].to_bits(),
+                got.force[d].to_bits(),
+                "lane {l}"
+            );
+            assert_eq!(
+                lanes.spring[d][l].to_bits(),
+                h.spring[d].to_bits(),
+                "lane {l}"
+            );
         }
         assert_eq!(lanes.predictor[l].to_bits(), h.predictor.to_bits());
     }

@@ -119,9 +119,7 @@ impl CarriedHistory {
     /// (before the rebuild that reads it).
     pub fn from_map(map: &HistoryMap, particles: &ParticleSet) -> Self {
         let owned = particles.owned();
-        let mut by_id: Vec<(u64, u32)> = (0..owned)
-            .map(|i| (particles.id[i], i as u32))
-            .collect();
+        let mut by_id: Vec<(u64, u32)> = (0..owned).map(|i| (particles.id[i], i as u32)).collect();
         by_id.sort_unstable();
         let home = |id: u64| {
             by_id
@@ -292,7 +290,13 @@ impl ContactSet {
     ) -> CarriedHistory {
         let owned = particles.owned();
         let rows = self.list.rows().min(particles.len());
-        let src = |a: usize| if a < owned { a } else { ghost_src[a - owned] as usize };
+        let src = |a: usize| {
+            if a < owned {
+                a
+            } else {
+                ghost_src[a - owned] as usize
+            }
+        };
         let pairs = (0..rows).flat_map(|a| {
             self.list
                 .range(a)
@@ -351,7 +355,13 @@ impl ContactSet {
             return;
         }
         let owned = particles.owned();
-        let src = |a: usize| if a < owned { a } else { ghost_src[a - owned] as usize };
+        let src = |a: usize| {
+            if a < owned {
+                a
+            } else {
+                ghost_src[a - owned] as usize
+            }
+        };
         let old = |a: usize| old_of.get(src(a)).copied().unwrap_or(u32::MAX);
         // Fill the pair slots row by row, in parallel (each row's slots are
         // its own).

@@ -248,7 +248,9 @@ impl<'a> Slots<'a> {
         let (s1, s2) = self.spring.split_at_mut(n);
         let (p1, p2) = self.predictor.split_at_mut(n);
         let (a1, a2) = self.active.split_at_mut(n);
-        let (r1, r2) = self.roll.split_at_mut(if self.roll.is_empty() { 0 } else { n });
+        let (r1, r2) = self
+            .roll
+            .split_at_mut(if self.roll.is_empty() { 0 } else { n });
         (
             Slots {
                 spring: s1,
@@ -373,7 +375,11 @@ fn pass<R: Rolling>(inp: &ForceInputs, contacts: &mut ContactSet, rolling: &R) {
             spring: &mut wall_spring[..],
             predictor: &mut wall_predictor[..],
             active: &mut wall_active[..],
-            roll: if *with_roll { &mut wall_roll[..] } else { &mut [] },
+            roll: if *with_roll {
+                &mut wall_roll[..]
+            } else {
+                &mut []
+            },
         };
         slabs(&ctx, 0, nslab, colour, pairs, walls);
     }
@@ -620,9 +626,8 @@ fn pair_batch<R: Rolling>(
         // member's contact point also moves by the body's rotation, which
         // that share leaves out, so clump contacts predict from their own
         // force alone (and keep the old static bias, see docs/performance.md).
-        k.carried[l] = pairs.active[ks] & flag::TOUCH != 0
-            && p.body[a] == NO_BODY
-            && p.body[b] == NO_BODY;
+        k.carried[l] =
+            pairs.active[ks] & flag::TOUCH != 0 && p.body[a] == NO_BODY && p.body[b] == NO_BODY;
         k.set_constants(l, inp.materials.constants(p.material[a], p.material[b]));
     }
     // Geometry: normal, overlap, lever arms, contact-point velocity.
@@ -842,7 +847,9 @@ fn wall_contacts<R: Rolling>(ctx: &PassCtx<R>, a: usize, w0: usize, ws: &mut Slo
             r_eff: ra,
             m_eff: ma,
         };
-        let k = inp.materials.constants(mata, inp.walls.prims[prim].material);
+        let k = inp
+            .materials
+            .constants(mata, inp.walls.prims[prim].material);
         let carried = ws.active[ks] & flag::TOUCH != 0 && p.body[a] == NO_BODY;
         let mut h = KernelHistory {
             spring: ws.spring[ks],
@@ -920,7 +927,8 @@ pub fn contact_stats(
                 st.max_overlap_ratio = st
                     .max_overlap_ratio
                     .max(overlap / p.radius[a].min(p.radius[b]));
-                st.elastic_energy += 0.4 * hertz_normal_force(0.75 * c.k_el, r_eff, overlap) * overlap;
+                st.elastic_energy +=
+                    0.4 * hertz_normal_force(0.75 * c.k_el, r_eff, overlap) * overlap;
             }
             st
         })

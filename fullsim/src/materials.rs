@@ -8,8 +8,8 @@
 
 use crate::particles::MaterialId;
 use hoogoven_core::contact::{
-    HertzMindlinParams, NormalForceLimit, PairConstants, damping_ratio_from_restitution, effective_shear_modulus,
-    effective_youngs_modulus, youngs_modulus,
+    HertzMindlinParams, NormalForceLimit, PairConstants, damping_ratio_from_restitution,
+    effective_shear_modulus, effective_youngs_modulus, youngs_modulus,
 };
 
 /// Bulk properties of one material.

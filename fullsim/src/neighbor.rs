@@ -277,7 +277,11 @@ pub fn rebuild_neighbor_list(
     let pos = &particles.pos;
     let radius = &particles.radius;
     let body = &particles.body;
-    let slab: Vec<u32> = pos.par_iter().with_min_len(4096).map(|p| slabs.of(p)).collect();
+    let slab: Vec<u32> = pos
+        .par_iter()
+        .with_min_len(4096)
+        .map(|p| slabs.of(p))
+        .collect();
     // Row positions: a counting sort on the slab, index order within.
     list.slabs = slabs;
     list.slab_start.clear();
@@ -299,7 +303,13 @@ pub fn rebuild_neighbor_list(
         list.row_of[a] = r;
         fill[s as usize] += 1;
     }
-    let src = |a: usize| if a < owned { a } else { ghost_src[a - owned] as usize };
+    let src = |a: usize| {
+        if a < owned {
+            a
+        } else {
+            ghost_src[a - owned] as usize
+        }
+    };
     let rows = &list.slab_rows;
     const BLOCK: usize = 1024;
     let blocks: Vec<(Vec<u32>, Vec<u32>)> = (0..total.div_ceil(BLOCK))

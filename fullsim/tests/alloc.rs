@@ -74,8 +74,13 @@ max = [0.1, 0.1, 0.4]
 fn a_steady_state_step_allocates_nothing() {
     for threads in [1, 2] {
         let spec = parse_scene(BED, "alloc-bed.toml").unwrap();
-        let mut b = build_scene(spec, "alloc-bed.toml", std::path::Path::new("."), Some(threads))
-            .unwrap();
+        let mut b = build_scene(
+            spec,
+            "alloc-bed.toml",
+            std::path::Path::new("."),
+            Some(threads),
+        )
+        .unwrap();
         // Let the bed settle until the lists stop being rebuilt.
         b.sim.run_steps(20_000).unwrap();
         let (mut quiet, mut tries) = (false, 0);
@@ -95,6 +100,9 @@ fn a_steady_state_step_allocates_nothing() {
             }
             tries += 1;
         }
-        assert!(quiet, "{threads} thread(s): the bed never went 200 steps without a rebuild");
+        assert!(
+            quiet,
+            "{threads} thread(s): the bed never went 200 steps without a rebuild"
+        );
     }
 }

@@ -15,12 +15,12 @@
 //! Tolerances are stated at each assertion. Every scene uses fixed seeds.
 
 use hoogoven_core::contact::NormalForceLimit;
-use hoogoven_fullsim::force::SimdPath;
 use hoogoven_fullsim::bodies::{BodyInit, clump_mass_properties, world_inertia_times};
 use hoogoven_fullsim::effects::Effect;
 use hoogoven_fullsim::effects::clumps::ClumpEffect;
 use hoogoven_fullsim::effects::periodic::PeriodicEffect;
 use hoogoven_fullsim::force::RollingModel;
+use hoogoven_fullsim::force::SimdPath;
 use hoogoven_fullsim::materials::{Interaction, Material, MaterialTable};
 use hoogoven_fullsim::neighbor::build_neighbor_list;
 use hoogoven_fullsim::particles::{MaterialId, NO_BODY, SphereInit};
@@ -252,7 +252,10 @@ fn engine_pairs(sim: &Simulation, lengths: [Option<f64>; 3]) -> BTreeSet<Pair> {
     let mut seen = vec![false; total];
     for s in 0..l.slabs.count {
         let rows = &l.slab_rows[l.slab(s)];
-        assert!(rows.windows(2).all(|w| w[0] < w[1]), "slab {s} not in index order");
+        assert!(
+            rows.windows(2).all(|w| w[0] < w[1]),
+            "slab {s} not in index order"
+        );
         for &a in rows {
             assert!(!seen[a as usize], "sphere {a} in two rows");
             seen[a as usize] = true;
@@ -283,7 +286,10 @@ fn engine_pairs(sim: &Simulation, lengths: [Option<f64>; 3]) -> BTreeSet<Pair> {
             } else {
                 let (o, g) = if a < owned { (a, b) } else { (b, a) };
                 let gs = src(g);
-                assert!(o < gs, "ghost pair ({o}, ghost of {gs}) breaks the i < src rule");
+                assert!(
+                    o < gs,
+                    "ghost pair ({o}, ghost of {gs}) breaks the i < src rule"
+                );
                 let d = p.pos[g] - p.pos[gs];
                 let img =
                     [0, 1, 2].map(|ax| lengths[ax].map_or(0, |len| (d[ax] / len).round() as i32));
@@ -734,7 +740,8 @@ fn same_bits_for_any_thread_count_and_simd_path() {
     ] {
         let other = run_with(threads, simd);
         assert_eq!(
-            other.0, one.0,
+            other.0,
+            one.0,
             "{threads} thread(s), {} path: not the bits of 1 thread, {} path",
             simd.name(),
             best.name()

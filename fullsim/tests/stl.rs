@@ -74,8 +74,11 @@ fn malformed_files_are_errors_that_name_the_line() {
 fn binary_stl_with_non_finite_vertices_or_no_triangles_is_refused() {
     let good = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0]];
     for bad in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
-        let e = parse_stl(&binary(&[good, [[0.0, 0.0, 0.0], [bad, 0.0, 0.0], [1.0, 1.0, 0.0]]]), 1.0)
-            .unwrap_err();
+        let e = parse_stl(
+            &binary(&[good, [[0.0, 0.0, 0.0], [bad, 0.0, 0.0], [1.0, 1.0, 0.0]]]),
+            1.0,
+        )
+        .unwrap_err();
         assert!(e.contains("triangle 1") && e.contains("finite"), "{e}");
     }
     let e = parse_stl(&binary(&[]), 1.0).unwrap_err();

@@ -142,7 +142,6 @@ max = [0.011, 0.011, 0.021]
     )
 }
 
-
 struct Bounce {
     restitution: f64,
     dt_over_rayleigh: f64,
@@ -303,7 +302,11 @@ fn resting_sphere_carries_its_weight_exactly() {
             total - 1.0,
             reported - 1.0
         );
-        for (what, v) in [("elastic", elastic), ("total", total), ("reported", reported)] {
+        for (what, v) in [
+            ("elastic", elastic),
+            ("total", total),
+            ("reported", reported),
+        ] {
             assert!(
                 (v - 1.0).abs() < 1e-9,
                 "{what} contact force / weight = {v} at dt {dt:?} (tolerance 1e-9)"
@@ -352,7 +355,11 @@ max = [0.12, 0.12, 0.6]
         mat = material_block(1e7, 0.1, 0.0, 0.0)
     );
     let mut b = build(&text, "column.toml");
-    assert_eq!(b.sim.world.particles.owned(), 2000, "the lattice holds 2000 spheres");
+    assert_eq!(
+        b.sim.world.particles.owned(),
+        2000,
+        "the lattice holds 2000 spheres"
+    );
     // Stacks of 20 spheres, 1 um apart, 10 um apart sideways.
     for (i, x) in b.sim.world.particles.pos.iter_mut().enumerate() {
         let (ix, iy, iz) = (i % 10, (i / 10) % 10, i / 100);
@@ -435,7 +442,10 @@ fn oblique_impact(mesh: bool, shear: f64, x0: f64, y0: f64) -> (Vec3, Vec3) {
         if touched && z > r + 1e-4 {
             break;
         }
-        assert!(sim.clock.step < 1_000_000, "the sphere never left the floor");
+        assert!(
+            sim.clock.step < 1_000_000,
+            "the sphere never left the floor"
+        );
     }
     (sim.world.particles.vel[0], sim.world.particles.omega[0])
 }

@@ -284,7 +284,11 @@ pub fn contact_force_lanes<S: Sqrt, const L: usize>(k: &mut KernelLanes<L>, dt: 
         };
         let v_damp = (v_n[l] + ext - kk[l] * k.elastic_normal_force[l]) / (1.0 + kk[l] * c_n);
         let f = k.elastic_normal_force[l] + c_n * v_damp;
-        let f = if k.non_attractive[l] && f < 0.0 { 0.0 } else { f };
+        let f = if k.non_attractive[l] && f < 0.0 {
+            0.0
+        } else {
+            f
+        };
         k.normal_force[l] = f;
         k.predictor[l] = v_n[l] - 2.0 * kk[l] * f;
     }
