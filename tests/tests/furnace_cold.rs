@@ -95,6 +95,10 @@ fn initial_fill(sim: &hoogoven_fullsim::sim::Simulation, first_tag: u32) -> (usi
 ///   drains: by 6 s fewer than half of those spheres remain.
 /// About 2-3 minutes of one core.
 #[test]
+#[cfg_attr(
+    not(feature = "heavy"),
+    ignore = "heavy: cargo test --release -p hoogoven-tests --features heavy"
+)]
 fn case_ia_plug_flow_at_the_top_and_a_bottom_slow_zone_that_drains() {
     use hoogoven_tests::run_for;
     let mut b = load_reduced("case-ia.toml");
@@ -196,6 +200,10 @@ fn wall_rise(observe: &Value, z0: f64, z1: f64) -> (f64, usize) {
 /// The study's second finding, "the larger the deadman", is not checked:
 /// neither reduced bed has a deadman (0 m2 both).
 #[test]
+#[cfg_attr(
+    not(feature = "heavy"),
+    ignore = "heavy: cargo test --release -p hoogoven-tests --features heavy"
+)]
 fn case_ii_sphere_layers_rise_at_the_wall_and_elongated_layers_are_flatter() {
     let (spheres, elongated) = std::thread::scope(|s| {
         let a = s.spawn(|| run_reduced_furnace("case-ii-pie-spheres.toml", Some(20.0)));
@@ -260,6 +268,10 @@ fn median(mut v: Vec<f64>) -> f64 {
 /// of one core. Seed 13 at 10-15 s: +0.070 vs -0.075 m (difference
 /// 0.145 m); at 15-20 s it was 0.160 m.
 #[test]
+#[cfg_attr(
+    not(feature = "heavy"),
+    ignore = "heavy: cargo test --release -p hoogoven-tests --features heavy"
+)]
 fn case_v_layers_are_held_up_at_the_accretion() {
     use hoogoven_tests::run_for;
     let mut b = load_reduced("case-v-c-accretion-upper-large.toml");

@@ -100,6 +100,10 @@ fn wall_lag(o: &Outcome) -> f64 {
 }
 
 #[test]
+#[cfg_attr(
+    not(feature = "heavy"),
+    ignore = "heavy: cargo test --release -p hoogoven-tests --features heavy"
+)]
 fn clump_layers_curve_less_at_the_walls_than_sphere_layers() {
     let (spheres, mixed) = std::thread::scope(|s| {
         let a = s.spawn(|| run("case-ib-spheres.toml"));
