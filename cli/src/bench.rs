@@ -131,10 +131,10 @@ fn run_once(
     }
     let owned = built.sim.world.particles.owned().max(1);
     println!(
-        "memory: {} bytes of lists and history per sphere; {} bytes of sphere columns and {} of force scatter records",
+        "memory: {} bytes of lists and history per sphere; {} bytes of sphere columns and {} of the force pass's records (scatter, packed position and velocity)",
         built.sim.contacts.bytes() / owned,
         built.sim.world.particles.bytes_per_sphere(),
-        built.sim.contacts.scatter_bytes() / owned
+        built.sim.contacts.pass_record_bytes() / owned
     );
     println!("state digest: {:016x}", state_digest(&built.sim));
     if let Some(f) = save {

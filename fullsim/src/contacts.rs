@@ -196,6 +196,9 @@ pub struct ContactSet {
     pub with_limit: bool,
     /// Per-sphere force, torque and rolling limit written by the force pass.
     pub(crate) scatter: Vec<crate::force::Scatter>,
+    /// Per-sphere records the pass reads, packed from the columns.
+    pub(crate) near: Vec<crate::force::Near>,
+    pub(crate) kin: Vec<crate::force::Kin>,
 }
 
 /// Image code of every sphere (owned and ghost) for pair keys; empty without
@@ -351,6 +354,8 @@ impl ContactSet {
         self.build_wall_lists(particles, walls, skin);
         let total = particles.len();
         self.scatter.resize_with(total, Default::default);
+        self.near.resize(total, Default::default());
+        self.kin.resize(total, Default::default());
         if history.is_empty() {
             return;
         }
@@ -487,10 +492,13 @@ impl ContactSet {
             + self.list.row_of.len() * 4
     }
 
-    /// Bytes of the per-sphere force scatter records (a force column of
-    /// the pass, not list or history) per owned sphere.
-    pub fn scatter_bytes(&self) -> usize {
+    /// Bytes of the pass's per-sphere records (force scatter, and the
+    /// packed position and velocity records it reads; working columns of
+    /// the pass, not list or history).
+    pub fn pass_record_bytes(&self) -> usize {
         self.scatter.len() * std::mem::size_of::<crate::force::Scatter>()
+            + self.near.len() * std::mem::size_of::<crate::force::Near>()
+            + self.kin.len() * std::mem::size_of::<crate::force::Kin>()
     }
 }
 

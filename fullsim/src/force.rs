@@ -22,7 +22,7 @@
 use crate::Vec3;
 use crate::contacts::{ContactSet, flag};
 use crate::materials::MaterialTable;
-use crate::particles::{NO_BODY, ParticleSet};
+use crate::particles::{MaterialId, NO_BODY, ParticleSet};
 use crate::walls::{PrimitiveContact, WallSet};
 use hoogoven_core::contact::{
     ContactKinematics, EpsdContact, KernelHistory, KernelLanes, PairConstants, Sqrt,
@@ -101,6 +101,90 @@ impl Scatter {
         self.0[k].store(0, Relaxed);
         f64::from_bits(v)
     }
+}
+
+/// What the distance filter reads of a sphere: position and radius, half a
+/// cache line (packed at the start of every pass from the sphere columns).
+#[derive(Clone, Copy, Debug, Default)]
+#[repr(C, align(32))]
+pub struct Near {
+    pos: [f64; 3],
+    radius: f64,
+}
+
+/// What the kernel reads of a sphere besides [`Near`]: velocity, mass, spin,
+/// material and whether it is a free sphere (no clump), one cache line.
+#[derive(Clone, Copy, Debug, Default)]
+#[repr(C, align(64))]
+pub struct Kin {
+    vel: [f64; 3],
+    mass: f64,
+    omega: [f64; 3],
+    material: MaterialId,
+    free: bool,
+}
+
+/// Fills the pass's sphere records from the columns of `p`.
+fn pack(p: &ParticleSet, near: &mut [Near], kin: &mut [Kin]) {
+    const CHUNK: usize = 2048;
+    let n = p.len();
+    near[..n]
+        .par_chunks_mut(CHUNK)
+        .zip(kin[..n].par_chunks_mut(CHUNK))
+        .enumerate()
+        .for_each(|(c, (near, kin))| {
+            let i0 = c * CHUNK;
+            for (k, (nr, kn)) in near.iter_mut().zip(kin.iter_mut()).enumerate() {
+                let i = i0 + k;
+                let (x, v, w) = (p.pos[i], p.vel[i], p.omega[i]);
+                *nr = Near {
+                    pos: [x.x, x.y, x.z],
+                    radius: p.radius[i],
+                };
+                *kn = Kin {
+                    vel: [v.x, v.y, v.z],
+                    mass: p.mass[i],
+                    omega: [w.x, w.y, w.z],
+                    material: p.material[i],
+                    free: p.body[i] == NO_BODY,
+                };
+            }
+        });
+}
+
+/// Asks the processor to bring `r`'s cache line into L2 (a hint, as
+/// [`prefetch`]).
+#[inline(always)]
+fn prefetch_l2<T>(r: &T) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use core::arch::x86_64::{_MM_HINT_T1, _mm_prefetch};
+        // SAFETY: as in `prefetch`.
+        #[allow(unsafe_code)]
+        unsafe {
+            _mm_prefetch::<_MM_HINT_T1>((r as *const T).cast::<i8>());
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = r;
+}
+
+/// Asks the processor to bring `r`'s cache line into L1 (a hint: no bits
+/// change, nothing is read architecturally).
+#[inline(always)]
+fn prefetch<T>(r: &T) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use core::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+        // SAFETY: a prefetch of a valid reference's address cannot fault
+        // and has no architectural effect.
+        #[allow(unsafe_code)]
+        unsafe {
+            _mm_prefetch::<_MM_HINT_T0>((r as *const T).cast::<i8>());
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = r;
 }
 
 /// Everything the pass reads.
@@ -291,6 +375,8 @@ struct PassCtx<'a, R> {
     wall_start: &'a [u32],
     wall_prim: &'a [u32],
     scatter: &'a [Scatter],
+    near: &'a [Near],
+    kin: &'a [Kin],
     owned: usize,
     path: SimdPath,
 }
@@ -348,12 +434,15 @@ fn pass<R: Rolling>(inp: &ForceInputs, contacts: &mut ContactSet, rolling: &R) {
         wall_active,
         with_roll,
         scatter,
+        near,
+        kin,
         ..
     } = contacts;
     let nslab = list.slab_start.len().saturating_sub(1);
     if nslab == 0 {
         return;
     }
+    pack(inp.particles, near, kin);
     let ctx = PassCtx {
         inp,
         rolling,
@@ -361,6 +450,8 @@ fn pass<R: Rolling>(inp: &ForceInputs, contacts: &mut ContactSet, rolling: &R) {
         wall_start,
         wall_prim,
         scatter,
+        near,
+        kin,
         owned: inp.particles.owned(),
         path: inp.simd,
     };
@@ -506,6 +597,16 @@ fn slab_body<R: Rolling>(ctx: &PassCtx<R>, s: usize, mut pairs: Slots, mut walls
     // NOTE: the buffer is taken out of the thread-local and put back, not
     // used inside a closure: a closure would not inherit this function's
     // target features (the AVX2 path).
+    // PERF: the records of this slab's spheres and of the next slab's (the
+    // partners) are asked into L2 before the filter reads them in list
+    // order, which is random within a slab (cuts the filter's misses).
+    let next_end = list.slab_start[(s + 2).min(list.slab_start.len() - 1)] as usize;
+    for &a in &list.slab_rows[rows.start..next_end] {
+        let a = a as usize;
+        prefetch_l2(&ctx.near[a]);
+        prefetch_l2(&ctx.kin[a]);
+        prefetch_l2(&ctx.scatter[a]);
+    }
     let mut touching = TOUCHING.with_borrow_mut(std::mem::take);
     touching.clear();
     touching.resize(list.start[rows.end] as usize - p_base, [0; 3]);
@@ -550,19 +651,28 @@ fn touching_pairs<R: Rolling>(
     out: &mut [[u32; 3]],
 ) -> usize {
     let list = ctx.list;
-    let p = ctx.inp.particles;
-    let (pos, radius) = (&p.pos[..], &p.radius[..]);
+    let near = ctx.near;
     let mut n = 0usize;
     for r in rows {
         let a = list.slab_rows[r] as usize;
-        let (xa, ra) = (pos[a], radius[a]);
+        let sa = near[a];
         let (k0, k1) = (list.start[r] as usize, list.start[r + 1] as usize);
         let active = &mut pairs.active[k0 - p_base..k1 - p_base];
         let mut stale = false;
         for (s, (&b, act)) in list.nbr[k0..k1].iter().zip(active.iter_mut()).enumerate() {
             let bu = b as usize;
-            let rsum = ra + radius[bu];
-            let touch = (pos[bu] - xa).norm_squared() < rsum * rsum;
+            let sb = &near[bu];
+            let rsum = sa.radius + sb.radius;
+            let d = [
+                sb.pos[0] - sa.pos[0],
+                sb.pos[1] - sa.pos[1],
+                sb.pos[2] - sa.pos[2],
+            ];
+            let touch = d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < rsum * rsum;
+            // PERF: the kernel reads the partner's other record and its
+            // scatter record once the slab is filtered: asked for now.
+            prefetch(&ctx.kin[bu]);
+            prefetch(&ctx.scatter[bu]);
             // PERF: queued without a branch (about half the candidates
             // touch, at random).
             out[n] = [(k0 - p_base + s) as u32, a as u32, b];
@@ -606,29 +716,27 @@ fn pair_batch<R: Rolling>(
     for l in 0..LANES {
         let m = if l < batch.n { l } else { 0 };
         let (a, b, ks) = (batch.a[m], batch.b[m], batch.slot[m]);
-        let (xa, xb) = (p.pos[a], p.pos[b]);
-        let (va, vb) = (p.vel[a], p.vel[b]);
-        let (oa, ob) = (p.omega[a], p.omega[b]);
+        let (na, nb) = (&ctx.near[a], &ctx.near[b]);
+        let (ka, kb) = (&ctx.kin[a], &ctx.kin[b]);
         for c in 0..3 {
-            d[c][l] = xb[c] - xa[c];
-            k.v[c][l] = va[c] - vb[c];
-            wa[c][l] = oa[c];
-            wb[c][l] = ob[c];
+            d[c][l] = nb.pos[c] - na.pos[c];
+            k.v[c][l] = ka.vel[c] - kb.vel[c];
+            wa[c][l] = ka.omega[c];
+            wb[c][l] = kb.omega[c];
             k.spring[c][l] = pairs.spring[ks][c];
         }
-        ra[l] = p.radius[a];
-        rb[l] = p.radius[b];
-        ma[l] = p.mass[a];
-        mb[l] = p.mass[b];
+        ra[l] = na.radius;
+        rb[l] = nb.radius;
+        ma[l] = ka.mass;
+        mb[l] = kb.mass;
         k.predictor[l] = pairs.predictor[ks];
         // NOTE: the predictor's estimate of the other forces takes this
         // contact's own share as `F_n / m*`, exact for spheres; a clump
         // member's contact point also moves by the body's rotation, which
         // that share leaves out, so clump contacts predict from their own
         // force alone (and keep the old static bias, see docs/performance.md).
-        k.carried[l] =
-            pairs.active[ks] & flag::TOUCH != 0 && p.body[a] == NO_BODY && p.body[b] == NO_BODY;
-        k.set_constants(l, inp.materials.constants(p.material[a], p.material[b]));
+        k.carried[l] = pairs.active[ks] & flag::TOUCH != 0 && ka.free && kb.free;
+        k.set_constants(l, inp.materials.constants(ka.material, kb.material));
     }
     // Geometry: normal, overlap, lever arms, contact-point velocity.
     let (mut arm_a, mut arm_b) = ([0.0; LANES], [0.0; LANES]);
