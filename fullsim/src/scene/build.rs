@@ -77,6 +77,31 @@ pub struct BuiltScene {
 pub const MAX_DT_OVER_RAYLEIGH: f64 = 0.5;
 /// Fewest steps accepted per Hertz impact at the expected impact speed.
 pub const MIN_STEPS_PER_CONTACT: f64 = 5.0;
+/// Most steps a run may take (`run.steps`, or `run.end_time` / dt): beyond
+/// it a step count no longer describes a run that ends (1e12 steps of a
+/// single sphere are days of wall time), and near `u64::MAX` it would
+/// saturate instead of counting.
+pub const MAX_STEPS: u64 = 1_000_000_000_000;
+/// Most worker threads per core accepted (`run.threads`, `--threads`).
+pub const MAX_THREADS_PER_CORE: usize = 8;
+
+/// Most worker threads a scene may ask for on this machine:
+/// [`MAX_THREADS_PER_CORE`] times its available parallelism.
+pub fn max_threads() -> usize {
+    MAX_THREADS_PER_CORE * std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+/// Refuses a thread count above [`max_threads`]; `None` when it is accepted,
+/// else what would be valid.
+pub fn threads_refusal(n: usize) -> Option<String> {
+    let max = max_threads();
+    (n > max).then(|| {
+        format!(
+            "must be 0 (all cores) or at most {max} ({MAX_THREADS_PER_CORE} x the {} cores of this machine)",
+            max / MAX_THREADS_PER_CORE
+        )
+    })
+}
 
 struct Ctx<'a> {
     file: &'a str,
@@ -158,6 +183,16 @@ pub fn build_scene(
     threads: Option<usize>,
 ) -> Result<BuiltScene, SceneError> {
     let ctx = Ctx { file };
+    // NOTE: both are checked before anything is allocated; `check` builds
+    // on one thread but still refuses a scene that could not run.
+    if let Some(expected) = threads_refusal(spec.run.threads) {
+        return Err(ctx.err("run.threads", spec.run.threads, expected));
+    }
+    if let Some(n) = threads
+        && let Some(expected) = threads_refusal(n)
+    {
+        return Err(ctx.err("--threads", n, expected));
+    }
     let table = build_materials(&ctx, &spec)?;
     let templates = build_templates(&ctx, &spec, &table)?;
     let walls = build_walls(&ctx, &spec, base_dir)?;
@@ -1038,14 +1073,16 @@ fn derive_numerics(
         Some(v) => ctx.positive("run.impact_speed", v, "m/s")?,
         None => (2.0 * gravity.norm() * height).sqrt().max(1.0),
     };
+    // Which material sets each time scale, for the refusals below.
+    let mut t_r_from = MaterialId(0);
+    let mut t_c_from = MaterialId(0);
     for t in templates {
         let m = table.material(t.material);
-        t_r = t_r.min(rayleigh_time(
-            t.min_sphere_radius(),
-            m.density,
-            m.shear_modulus,
-            m.poisson,
-        ));
+        let t_t = rayleigh_time(t.min_sphere_radius(), m.density, m.shear_modulus, m.poisson);
+        if !(t_t >= t_r) {
+            t_r_from = t.material;
+        }
+        t_r = t_r.min(t_t);
     }
     // Pellets shrunk by a drawn cohesive zone are the smallest spheres.
     if let Some(cz) = &spec.cohesive_zone
@@ -1078,24 +1115,47 @@ fn derive_numerics(
             let e_star = effective_youngs_modulus(ea, na, eb, nb);
             let (ma, mb) = (lightest(ta), lightest(tb));
             let (ra, rb) = (ta.min_sphere_radius(), tb.min_sphere_radius());
-            t_c = t_c.min(hertz_contact_time(
-                ma * mb / (ma + mb),
-                ra * rb / (ra + rb),
-                e_star,
-                impact,
-            ));
+            let t_p = hertz_contact_time(ma * mb / (ma + mb), ra * rb / (ra + rb), e_star, impact);
+            if !(t_p >= t_c) {
+                t_c_from = ta.material;
+            }
+            t_c = t_c.min(t_p);
         }
         for w in &spec.walls {
             if let Some(k) = spec.materials.iter().position(|m| m.name == w.material) {
                 let ((ea, na), (ew, nw)) = (e_nu(ta.material), e_nu(MaterialId(k as u16)));
                 let e_star = effective_youngs_modulus(ea, na, ew, nw);
-                t_c = t_c.min(hertz_contact_time(
-                    lightest(ta),
-                    ta.min_sphere_radius(),
-                    e_star,
-                    impact,
-                ));
+                let t_w = hertz_contact_time(lightest(ta), ta.min_sphere_radius(), e_star, impact);
+                if !(t_w >= t_c) {
+                    t_c_from = ta.material;
+                }
+                t_c = t_c.min(t_w);
             }
+        }
+    }
+    // NOTE: extreme but finite material figures (density 1e-308, a modulus
+    // of 1e308) give time scales that underflow to 0 or overflow to inf;
+    // every comparison below would pass them, so they are refused here,
+    // naming the material that sets them.
+    for (what, t, from) in [
+        ("Rayleigh time", t_r, t_r_from),
+        ("Hertz contact time", t_c, t_c_from),
+    ] {
+        if !(t.is_normal() && t > 0.0) {
+            let k = usize::from(from.0);
+            let m = table.material(from);
+            return Err(ctx.err(
+                format!("materials[{k}]"),
+                format!(
+                    "\"{}\" (density {:e} kg/m^3, shear_modulus {:e} Pa)",
+                    m.name, m.density, m.shear_modulus
+                ),
+                format!(
+                    "its {what} comes out as {t:e} s, not a usable time scale: \
+                     give a density and shear modulus whose ratio and size are those of a solid \
+                     (e.g. density 100-20000 kg/m^3, shear_modulus 1e5-1e12 Pa)"
+                ),
+            ));
         }
     }
     let dt = match spec.run.dt {
@@ -1111,6 +1171,15 @@ fn derive_numerics(
             (frac * t_r).min(t_c / 20.0)
         }
     };
+    if !dt.is_normal() {
+        return Err(ctx.err(
+            "run.dt",
+            format!("{dt:e}"),
+            format!(
+                "the step must be a normal positive number of seconds (t_R = {t_r:e} s, t_c = {t_c:e} s)"
+            ),
+        ));
+    }
     let mut warnings = Vec::new();
     if dt > MAX_DT_OVER_RAYLEIGH * t_r || dt > t_c / MIN_STEPS_PER_CONTACT {
         return Err(ctx.err(
@@ -1148,10 +1217,36 @@ fn derive_numerics(
                 "give either run.steps or run.end_time, not both",
             ));
         }
-        (Some(n), None) => (n, n as f64 * dt),
+        (Some(n), None) => {
+            if n > MAX_STEPS {
+                return Err(ctx.err(
+                    "run.steps",
+                    n,
+                    format!("at most {MAX_STEPS:e} steps (dt = {dt:.4e} s)"),
+                ));
+            }
+            (n, n as f64 * dt)
+        }
         (None, Some(t)) => {
             ctx.positive("run.end_time", t, "s")?;
-            let n = ((t / dt).ceil() as u64).max(1);
+            // NOTE: compared as a float: `as u64` would saturate.
+            let n = (t / dt).ceil();
+            if !(n <= MAX_STEPS as f64) {
+                // t / dt may overflow to inf: its size from the logarithms.
+                let exp = t.log10() - dt.log10();
+                return Err(ctx.err(
+                    "run.end_time",
+                    format!("{t:e}"),
+                    format!(
+                        "{:.2}e{} steps of dt = {dt:.4e} s; at most {MAX_STEPS:e} steps are accepted: \
+                         an end time <= {:.4e} s at this step",
+                        10f64.powf(exp.fract()),
+                        exp.trunc(),
+                        MAX_STEPS as f64 * dt
+                    ),
+                ));
+            }
+            let n = (n as u64).max(1);
             (n, n as f64 * dt)
         }
         (None, None) => {

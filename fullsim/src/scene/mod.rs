@@ -14,7 +14,10 @@ pub mod shapes;
 
 pub mod overrides;
 
-pub use build::{BuiltScene, Derived, build_scene, derive};
+pub use build::{
+    BuiltScene, Derived, MAX_STEPS, MAX_THREADS_PER_CORE, build_scene, derive, max_threads,
+    threads_refusal,
+};
 pub use error::SceneError;
 
 use serde::Deserialize;
