@@ -7,8 +7,9 @@
 
 use crate::io::{
     CsvSeries, ExtraColumns, PvdSeries, SceneInfo, Summary, load_checkpoint, save_checkpoint,
-    write_spheres_vtp, write_summary,
+    summary_of_run, write_spheres_vtp, write_summary,
 };
+use crate::render::{MAX_HEIGHT, RenderError};
 use crate::scene::BuiltScene;
 use crate::sim::Simulation;
 use std::path::{Path, PathBuf};
@@ -106,11 +107,89 @@ fn series_row(sim: &Simulation) -> [f64; 13] {
 pub struct RunReport {
     pub summary: Summary,
     pub out: PathBuf,
+    /// The run had already ended when it was resumed: nothing was stepped,
+    /// and `summary.json` was left as the process that ended it wrote it
+    /// (`summary` holds its figures).
+    pub already_finished: bool,
+}
+
+/// Pictures an effect could not draw beside its frames (warnings, not
+/// errors: pictures are optional output).
+#[derive(Default)]
+struct PictureFailures {
+    /// Per effect: the first failure and how many frames failed after it.
+    first: Vec<(&'static str, String, u64)>,
+}
+
+impl PictureFailures {
+    fn add(&mut self, effect: &'static str, step: u64, e: &RenderError) {
+        if let Some(f) = self.first.iter_mut().find(|f| f.0 == effect) {
+            f.2 += 1;
+            return;
+        }
+        // NOTE: the renderer's advice speaks to whoever chose the picture's
+        // width and bounds; an effect's pictures have neither in the scene,
+        // so the warning says what the scene can do instead.
+        let why = match e {
+            RenderError::BadView {
+                field: "bounds",
+                value,
+                ..
+            } => format!(
+                "the section it shows, {value}, is taller than a picture may be ({MAX_HEIGHT} px) \
+                 at the picture's width"
+            ),
+            other => other.to_string(),
+        };
+        self.first.push((
+            effect,
+            format!(
+                "{effect}: its pictures were not drawn at step {step}: {why}; the run went on \
+                 and its data files are complete ([output] pictures = false or --no-pictures \
+                 skips these pictures)"
+            ),
+            0,
+        ));
+    }
+
+    fn warnings(&self) -> Vec<String> {
+        self.first
+            .iter()
+            .map(|(_, w, later)| match later {
+                0 => w.clone(),
+                n => format!("{w} (and at {n} later frames)"),
+            })
+            .collect()
+    }
+}
+
+/// The rendering failure behind an effect's frame error, if it is one.
+fn picture_error(e: &std::io::Error) -> Option<&RenderError> {
+    e.get_ref()?.downcast_ref::<RenderError>()
+}
+
+/// With pictures off, removes the pictures an effect drew beside its frame
+/// (`written`, relative to `out`).
+// NOTE: `Effect::write_frame` has no switch for its pictures (the gas draws
+// two with every frame), so they are drawn and removed here; a switch in the
+// trait would also save the drawing.
+fn remove_pictures(out: &Path, written: &[PathBuf]) {
+    for p in written.iter().filter(|p| p.starts_with("pictures")) {
+        let _ = std::fs::remove_file(out.join(p));
+    }
+    // Only an empty folder is removed.
+    let _ = std::fs::remove_dir(out.join("pictures"));
 }
 
 /// Runs `built` to its end, writing into `opts.out`:
 /// `series.csv`, `particles/NNNNNNNN.vtp` (step number) with `particles.pvd`,
 /// `checkpoint.bin` and `summary.json`.
+///
+/// A picture an effect cannot draw beside its frame is a warning in the
+/// summary, never the end of the run. `summary.json` is written before the
+/// final checkpoint, so a checkpoint at the run's end means the summary of
+/// the process that ended the run is on disk: resuming such a run steps
+/// nothing and leaves that summary as it is.
 pub fn run_scene(
     built: BuiltScene,
     info: &SceneInfo,
@@ -125,6 +204,13 @@ pub fn run_scene(
     } = built;
     let out = &opts.out;
     let frames_dir = out.join("particles");
+    let ckpt_path = out.join("checkpoint.bin");
+    if opts.resume && !ckpt_path.exists() {
+        return Err(RunError::Resume(format!(
+            "{}: no checkpoint to resume from",
+            ckpt_path.display()
+        )));
+    }
     std::fs::create_dir_all(&frames_dir).map_err(|e| out_err(&frames_dir, e))?;
     let dt = sim.settings.dt;
     let every = |s: f64| {
@@ -137,17 +223,11 @@ pub fn run_scene(
     let series_every = every(spec.output.series_every);
     let frame_every = every(spec.output.particles_every);
     let ckpt_every = spec.output.checkpoint_every;
-    let ckpt_path = out.join("checkpoint.bin");
+    let pictures = spec.output.pictures;
     let series_path = out.join("series.csv");
     let pvd_path = out.join("particles.pvd");
 
     let (mut series, mut pvd) = if opts.resume {
-        if !ckpt_path.exists() {
-            return Err(RunError::Resume(format!(
-                "{}: no checkpoint to resume from",
-                ckpt_path.display()
-            )));
-        }
         let loaded = match (
             load_checkpoint(&ckpt_path, &mut sim, &info.hash),
             &opts.also_accept,
@@ -182,7 +262,8 @@ pub fn run_scene(
     let start_step = sim.clock.step;
     let end_time = steps as f64 * dt;
     let t0 = Instant::now();
-    let write_frame = |sim: &Simulation, pvd: &mut PvdSeries| -> Result<(), RunError> {
+    let mut failed_pictures = PictureFailures::default();
+    let mut write_frame = |sim: &Simulation, pvd: &mut PvdSeries| -> Result<(), RunError> {
         let name = format!("{:08}.vtp", sim.clock.step);
         let path = frames_dir.join(&name);
         let columns: Vec<(&'static str, Vec<f64>)> = sim
@@ -198,8 +279,15 @@ pub fn run_scene(
         };
         write_spheres_vtp(&path, &sim.world.particles, extra).map_err(|e| out_err(&path, e))?;
         for e in sim.effects() {
-            e.write_frame(out, sim.clock)
-                .map_err(|err| out_err(out, err))?;
+            match e.write_frame(out, sim.clock) {
+                Ok(written) if !pictures => remove_pictures(out, &written),
+                Ok(_) => {}
+                Err(err) => match picture_error(&err) {
+                    Some(_) if !pictures => {}
+                    Some(r) => failed_pictures.add(e.name(), sim.clock.step, r),
+                    None => return Err(out_err(out, err)),
+                },
+            }
         }
         pvd.add(sim.clock.time, &format!("particles/{name}"))
             .map_err(|e| out_err(&pvd_path, e))
@@ -224,6 +312,8 @@ pub fn run_scene(
                 sim.clock.step - start_step,
             );
             summary.effects = effect_names(&sim);
+            drop(write_frame);
+            summary.warnings.extend(failed_pictures.warnings());
             let _ = write_summary(&out.join("summary.json"), &summary);
             return Err(RunError::Anomaly {
                 step: a.step,
@@ -264,7 +354,7 @@ pub fn run_scene(
             .row(&series_row(&sim))
             .map_err(|e| out_err(&series_path, e))?;
     }
-    save_checkpoint(&ckpt_path, &sim, &info.hash).map_err(|e| out_err(&ckpt_path, e))?;
+    drop(write_frame);
     let mut summary = Summary::from_simulation(
         &sim,
         info,
@@ -273,10 +363,34 @@ pub fn run_scene(
     );
     summary.effects = effect_names(&sim);
     let summary_path = out.join("summary.json");
+    if finished_before {
+        // Nothing was stepped: no force pass, no timings. The summary of the
+        // process that ended the run holds them.
+        let mut hashes = vec![info.hash.as_str()];
+        hashes.extend(opts.also_accept.as_deref());
+        match summary_of_run(&summary_path, &hashes, sim.clock.step) {
+            Some(kept) => {
+                summary.keep_stepping_figures(&kept);
+                return Ok(RunReport {
+                    summary,
+                    out: out.clone(),
+                    already_finished: true,
+                });
+            }
+            None => summary.forget_stepping_figures(),
+        }
+    }
+    summary.warnings.extend(failed_pictures.warnings());
+    // NOTE: the summary goes first: a final checkpoint on disk then implies
+    // this summary is too (see the doc comment).
     write_summary(&summary_path, &summary).map_err(|e| out_err(&summary_path, e))?;
+    if !finished_before {
+        save_checkpoint(&ckpt_path, &sim, &info.hash).map_err(|e| out_err(&ckpt_path, e))?;
+    }
     Ok(RunReport {
         summary,
         out: out.clone(),
+        already_finished: finished_before,
     })
 }
 

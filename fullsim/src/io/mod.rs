@@ -21,5 +21,8 @@ pub use checkpoint::{
 };
 pub use csv::{CsvError, CsvSeries};
 pub use pvd::{PvdEntry, PvdError, PvdSeries};
-pub use summary::{Counts, Energy, SceneInfo, Summary, SummaryError, WallTime, write_summary};
+pub use summary::{
+    Counts, Energy, SceneInfo, Summary, SummaryError, WallTime, append_summary_warnings,
+    summary_of_run, write_summary,
+};
 pub use vtp::{ExtraColumns, VtpError, write_bodies_vtp, write_spheres_vtp};

@@ -25,6 +25,8 @@ pub enum SummaryError {
     },
     #[error(transparent)]
     Write(#[from] AtomicWriteError),
+    #[error("{path}: cannot add warnings to the summary: {message}")]
+    Read { path: PathBuf, message: String },
 }
 
 /// What identifies the scene of a run (given by the caller).
@@ -166,6 +168,102 @@ impl Summary {
             extra: Map::new(),
         }
     }
+}
+
+/// The figures of a summary that only the process which stepped the run
+/// can know: they come from its last force pass and its clock.
+const STEPPING_FIGURES: &str = "energy.elastic, max_overlap_ratio, throughput and wall_time";
+
+impl Summary {
+    /// Takes the figures only the stepping process knows (wall time and
+    /// stages, throughput, threads, elastic energy, max overlap, warnings)
+    /// from `kept`, the `summary.json` that process wrote for this run at
+    /// this step. A run resumed after its end steps nothing, so these are
+    /// the figures that describe it.
+    pub fn keep_stepping_figures(&mut self, kept: &Value) {
+        let num = |p: &str| kept.pointer(p).and_then(Value::as_f64);
+        if let Some(v) = num("/wall_time/total") {
+            self.wall_time.total = v;
+        }
+        if let Some(stages) = kept.pointer("/wall_time/stages").and_then(Value::as_object) {
+            self.wall_time.stages = stages
+                .iter()
+                .filter_map(|(k, v)| Some((k.clone(), v.as_f64()?)))
+                .collect();
+        }
+        if let Some(v) = num("/throughput") {
+            self.throughput = v;
+        }
+        if let Some(v) = kept.get("threads").and_then(Value::as_u64) {
+            self.threads = v as usize;
+        }
+        if let Some(v) = num("/energy/elastic") {
+            self.energy.elastic = v;
+        }
+        if let Some(v) = num("/max_overlap_ratio") {
+            self.max_overlap_ratio = v;
+        }
+        if let Some(w) = kept.get("warnings").and_then(Value::as_array) {
+            self.warnings = w
+                .iter()
+                .filter_map(|v| v.as_str().map(str::to_string))
+                .collect();
+        }
+    }
+
+    /// Marks the figures only the stepping process knows as unknown (NaN,
+    /// written as `null`) and says so in `warnings`: for a run resumed after
+    /// its end whose own `summary.json` is missing or of another run.
+    pub fn forget_stepping_figures(&mut self) {
+        self.wall_time = WallTime {
+            total: f64::NAN,
+            stages: Vec::new(),
+        };
+        self.throughput = f64::NAN;
+        self.energy.elastic = f64::NAN;
+        self.max_overlap_ratio = f64::NAN;
+        self.warnings.push(format!(
+            "{STEPPING_FIGURES} are unknown (null): the run had already ended when it was resumed, \
+             and the summary.json of the process that ended it was missing or of another run"
+        ));
+    }
+}
+
+/// `summary.json` at `path` when it describes the run of one of `hashes`
+/// at step `step` (what a resumed, already finished run keeps).
+pub fn summary_of_run(path: &Path, hashes: &[&str], step: u64) -> Option<Value> {
+    let text = std::fs::read_to_string(path).ok()?;
+    let v: Value = serde_json::from_str(&text).ok()?;
+    let hash = v.get("scene_hash")?.as_str()?;
+    (v.get("steps")?.as_u64()? == step && hashes.contains(&hash)).then_some(v)
+}
+
+/// Adds `warnings` (those not there yet) to the `warnings` of the
+/// `summary.json` at `path`, leaving every other field as it was,
+/// atomically: for what happens after the run wrote it (its pictures).
+pub fn append_summary_warnings(path: &Path, warnings: &[String]) -> Result<(), SummaryError> {
+    let read_err = |message: String| SummaryError::Read {
+        path: path.into(),
+        message,
+    };
+    let text = std::fs::read_to_string(path).map_err(|e| read_err(e.to_string()))?;
+    let mut v: Value = serde_json::from_str(&text).map_err(|e| read_err(e.to_string()))?;
+    let list = v
+        .get_mut("warnings")
+        .and_then(Value::as_array_mut)
+        .ok_or_else(|| read_err("no \"warnings\" list".into()))?;
+    for w in warnings {
+        if !list.iter().any(|x| x.as_str() == Some(w)) {
+            list.push(Value::String(w.clone()));
+        }
+    }
+    let mut bytes = serde_json::to_vec_pretty(&v).map_err(|source| SummaryError::Encode {
+        path: path.into(),
+        source,
+    })?;
+    bytes.push(b'\n');
+    write_atomic(path, &bytes)?;
+    Ok(())
 }
 
 /// Averages that began before a charged bed first reached its stock level

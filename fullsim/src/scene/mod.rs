@@ -473,6 +473,11 @@ pub struct OutputSpec {
     /// Checkpoint every this many steps (0: only at the end).
     #[serde(default = "default_checkpoint")]
     pub checkpoint_every: u64,
+    /// Draw PNG pictures (`hoogoven run`'s pictures, the gas pictures);
+    /// `false` writes the data files only. A picture that cannot be drawn
+    /// is a warning, never the end of a run.
+    #[serde(default = "default_pictures")]
+    pub pictures: bool,
 }
 
 impl Default for OutputSpec {
@@ -481,8 +486,13 @@ impl Default for OutputSpec {
             series_every: default_series(),
             particles_every: 0.0,
             checkpoint_every: default_checkpoint(),
+            pictures: default_pictures(),
         }
     }
+}
+
+fn default_pictures() -> bool {
+    true
 }
 
 fn default_series() -> f64 {
