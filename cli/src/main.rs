@@ -44,12 +44,21 @@ enum Command {
     Run {
         /// Scene file (TOML); omit for the embedded reduced furnace scene.
         scene: Option<PathBuf>,
-        /// Output folder (created if missing).
+        /// Output folder: created if missing; a folder holding files is
+        /// refused unless --resume or --overwrite.
         #[arg(long, default_value = "out")]
         out: PathBuf,
         /// Continue from OUT/checkpoint.bin (same bits as an uninterrupted run).
-        #[arg(long)]
+        #[arg(long, conflicts_with = "overwrite")]
         resume: bool,
+        /// Replace the run in OUT as a whole: the new run is written beside
+        /// it and takes its place only once it has finished (the previous
+        /// run stays untouched if this one fails or is interrupted).
+        #[arg(long)]
+        overwrite: bool,
+        /// Draw no pictures (as `[output] pictures = false` in the scene).
+        #[arg(long)]
+        no_pictures: bool,
         /// Run to this simulated time [s] instead of the scene's run.end_time
         /// or run.steps. With --resume it extends a finished run: the
         /// checkpoint must still belong to the same scene file.
@@ -115,10 +124,23 @@ fn main() -> ExitCode {
             scene,
             out,
             resume,
+            overwrite,
+            no_pictures,
             until,
             threads,
             quiet,
-        } => run::run(scene.as_deref(), &out, resume, until, threads, quiet),
+        } => run::run(
+            scene.as_deref(),
+            &out,
+            &run::RunFlags {
+                resume,
+                overwrite,
+                no_pictures,
+                until,
+                threads,
+                quiet,
+            },
+        ),
         Command::Check { scene, json } => check::run(&scene, json),
         Command::Render(args) => render::run(&args),
         Command::Bench {

@@ -260,7 +260,7 @@ pub fn run(args: &RenderArgs) -> Result<(), String> {
         };
         let path = dir.join(format!("{colour_name}-{stem}.png"));
         render_spheres_png(&path, &frame.pos, radius, &view, &colouring, &overlay)
-            .map_err(|e| e.to_string())?;
+            .map_err(|e| picture_failure(&path, args.width, &e))?;
         written.push(path);
         if selected.len() > 1 && (n + 1) % 20 == 0 {
             eprintln!("rendered {} / {} frames", n + 1, selected.len());
@@ -278,6 +278,29 @@ pub fn run(args: &RenderArgs) -> Result<(), String> {
         [] => {}
     }
     Ok(())
+}
+
+/// Why the picture `path` was not drawn, with advice in this command's own
+/// options (the renderer's speaks of its `width_px` and bounds).
+fn picture_failure(path: &Path, width: u32, e: &hoogoven_fullsim::render::RenderError) -> String {
+    use hoogoven_fullsim::render::{MAX_HEIGHT, RenderError};
+    let why = match e {
+        RenderError::BadView {
+            field: "bounds",
+            value,
+            ..
+        } => format!(
+            "the section shown, {value}, is taller than a picture may be ({MAX_HEIGHT} px) at \
+             --width {width}: give a smaller --width, or --plane with a wider horizontal axis"
+        ),
+        RenderError::BadView {
+            field: "width_px", ..
+        } => format!(
+            "--width {width} leaves too little room for the plot beside its legend: give 600 or more"
+        ),
+        other => other.to_string(),
+    };
+    format!("{}: not drawn: {why}", path.display())
 }
 
 fn file_name(p: &Path) -> String {
@@ -581,7 +604,7 @@ fn draw_observed_field(args: &RenderArgs, name: &str) -> Result<(), String> {
     let dir = args.out.join("pictures");
     std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let file = dir.join(format!("field-{name}.png"));
-    render_field_png(&file, &view).map_err(|e| format!("{}: {e}", file.display()))?;
+    render_field_png(&file, &view).map_err(|e| picture_failure(&file, args.width, &e))?;
     eprintln!("wrote {}", file.display());
     Ok(())
 }

@@ -1,8 +1,15 @@
-//! `hoogoven run`: run a scene to its end with a progress bar.
+//! `hoogoven run`: run a scene to its end with a progress bar, then draw its
+//! pictures.
+//!
+//! Owns: the run-folder rule (a folder holding files is refused unless
+//! `--resume` or `--overwrite`; an overwrite replaces the previous run as a
+//! whole, see [`RunFolder`]), the progress display and the pictures of a
+//! finished run. Must not: step or write run files itself (the fullsim
+//! driver does).
 
-use hoogoven_fullsim::io::SceneInfo;
+use hoogoven_fullsim::io::{SceneInfo, append_summary_warnings};
 use hoogoven_fullsim::run::{Progress, RunOptions, run_scene};
-use hoogoven_fullsim::scene::{build_scene, parse_scene, scene_hash};
+use hoogoven_fullsim::scene::{SceneError, build_scene, parse_scene, scene_hash, threads_refusal};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -14,14 +21,199 @@ pub const DEFAULT_SCENE: &str = include_str!("../../scenes/reduced/geometry-c-fu
 /// How `summary.json` names the embedded scene.
 pub const DEFAULT_SCENE_FILE: &str = "(embedded reduced/geometry-c-full-slot.toml)";
 
-pub fn run(
-    scene: Option<&Path>,
-    out: &Path,
-    resume: bool,
-    until: Option<f64>,
-    threads: Option<usize>,
-    quiet: bool,
-) -> Result<(), String> {
+/// The switches of `hoogoven run` besides the scene and the folder.
+pub struct RunFlags {
+    pub resume: bool,
+    pub overwrite: bool,
+    pub no_pictures: bool,
+    pub until: Option<f64>,
+    pub threads: Option<usize>,
+    pub quiet: bool,
+}
+
+/// Where a run writes, by the run-folder rule: a run never shares a folder
+/// with files of another run.
+///
+/// - A missing or empty folder is written in place; so is a folder that is
+///   resumed (`--resume` continues the run it holds).
+/// - A folder holding files is refused, unless `--overwrite`: then the new
+///   run is written into a fresh hidden sibling, `.NAME.new-PID`, and only
+///   when it has finished (summary and pictures included) is it swapped in:
+///   `NAME` is renamed to `.NAME.old-PID`, the new folder to `NAME`, and the
+///   old one removed.
+///
+/// NOTE: so a failed or interrupted overwrite leaves `NAME` exactly as it
+/// was (the failed attempt's files stay in `.NAME.new-PID`, named in the
+/// error). Only a kill between the two renames (microseconds) leaves no
+/// `NAME`; both complete runs are then in the hidden siblings, never a
+/// mixture. Removing the old run first, once the scene had been built,
+/// would not have that property: a run failing after it would leave
+/// nothing, a kill a half-written folder.
+enum RunFolder {
+    InPlace(PathBuf),
+    Replace { out: PathBuf, staging: PathBuf },
+}
+
+impl RunFolder {
+    /// Applies the rule to `out`; touches nothing.
+    fn choose(out: &Path, resume: bool, overwrite: bool) -> Result<Self, String> {
+        let entries = match std::fs::read_dir(out) {
+            Ok(dir) => {
+                let mut names: Vec<String> = dir
+                    .filter_map(Result::ok)
+                    .map(|e| e.file_name().to_string_lossy().into_owned())
+                    .collect();
+                names.sort();
+                names
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Vec::new(),
+            Err(_) if out.exists() && !out.is_dir() => {
+                return Err(format!(
+                    "--out {}: this is a file, not a folder; give a folder for the run",
+                    out.display()
+                ));
+            }
+            Err(e) => {
+                return Err(format!(
+                    "--out {}: cannot read the folder: {e}",
+                    out.display()
+                ));
+            }
+        };
+        if entries.is_empty() || resume {
+            return Ok(RunFolder::InPlace(out.to_path_buf()));
+        }
+        if !overwrite {
+            let shown: Vec<&str> = entries.iter().take(5).map(String::as_str).collect();
+            return Err(format!(
+                "--out {}: the folder already holds {} entries ({}{}); a new run would mix its \
+                 files with these. Give --resume to continue the run it holds, --overwrite to \
+                 replace it as a whole, or another --out",
+                out.display(),
+                entries.len(),
+                shown.join(", "),
+                if entries.len() > shown.len() {
+                    ", ..."
+                } else {
+                    ""
+                }
+            ));
+        }
+        let Some(name) = out.file_name() else {
+            return Err(format!(
+                "--out {}: give the folder to overwrite by its name (e.g. ../NAME), not as . or ..",
+                out.display()
+            ));
+        };
+        let staging = parent_of(out).join(format!(
+            ".{}.new-{}",
+            name.to_string_lossy(),
+            std::process::id()
+        ));
+        Ok(RunFolder::Replace {
+            out: out.to_path_buf(),
+            staging,
+        })
+    }
+
+    /// The folder the run writes into, created when it must be fresh.
+    fn prepare(&self) -> Result<&Path, String> {
+        match self {
+            RunFolder::InPlace(out) => Ok(out),
+            RunFolder::Replace { staging, .. } => {
+                std::fs::create_dir(staging).map_err(|e| {
+                    format!(
+                        "{}: cannot create the folder the new run is written into: {e}",
+                        staging.display()
+                    )
+                })?;
+                Ok(staging)
+            }
+        }
+    }
+
+    /// What a failed run says about the folder.
+    fn failed(&self, e: String) -> String {
+        match self {
+            RunFolder::InPlace(_) => e,
+            RunFolder::Replace { out, staging } => format!(
+                "{e}\n(the previous run in {} is untouched; this attempt's files are in {})",
+                out.display(),
+                staging.display()
+            ),
+        }
+    }
+
+    /// Puts a finished run in place.
+    fn commit(&self) -> Result<(), String> {
+        let RunFolder::Replace { out, staging } = self else {
+            return Ok(());
+        };
+        let name = out.file_name().unwrap_or_default().to_string_lossy();
+        let old = parent_of(out).join(format!(".{name}.old-{}", std::process::id()));
+        std::fs::rename(out, &old).map_err(|e| {
+            format!(
+                "{}: cannot move the previous run aside to {} ({e}); it is untouched and the new run is in {}",
+                out.display(),
+                old.display(),
+                staging.display()
+            )
+        })?;
+        if let Err(e) = std::fs::rename(staging, out) {
+            let back = std::fs::rename(&old, out);
+            return Err(format!(
+                "{}: cannot move the new run into place ({e}); it is in {}; the previous run {}",
+                out.display(),
+                staging.display(),
+                match back {
+                    Ok(()) => "is back in place".to_string(),
+                    Err(_) => format!("is in {}", old.display()),
+                }
+            ));
+        }
+        if let Ok(dir) = std::fs::File::open(parent_of(out)) {
+            let _ = dir.sync_all();
+        }
+        if let Err(e) = std::fs::remove_dir_all(&old) {
+            eprintln!(
+                "warning: {}: the replaced run could not be removed: {e}",
+                old.display()
+            );
+        }
+        Ok(())
+    }
+}
+
+/// Folder holding `path` (`.` for a bare name).
+fn parent_of(path: &Path) -> &Path {
+    match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    }
+}
+
+pub fn run(scene: Option<&Path>, out: &Path, flags: &RunFlags) -> Result<(), String> {
+    let &RunFlags {
+        resume,
+        overwrite,
+        no_pictures,
+        until,
+        threads,
+        quiet,
+    } = flags;
+    if let Some(n) = threads
+        && let Some(expected) = threads_refusal(n)
+    {
+        return Err(format!("--threads {n}: {expected}"));
+    }
+    if let Some(t) = until
+        && !(t.is_finite() && t > 0.0)
+    {
+        return Err(format!(
+            "--until {t}: the end time must be a positive number of seconds"
+        ));
+    }
+    let folder = RunFolder::choose(out, resume, overwrite)?;
     let (text, name, base) = match scene {
         Some(p) => (
             std::fs::read_to_string(p)
@@ -37,15 +229,13 @@ pub fn run(
     };
     let mut spec = parse_scene(&text, &name).map_err(|e| e.to_string())?;
     if let Some(t) = until {
-        if !(t.is_finite() && t > 0.0) {
-            return Err(format!(
-                "--until {t}: the end time must be a positive number of seconds"
-            ));
-        }
         // The scene hash stays that of the file, so a finished run's
         // checkpoint resumes and runs on to the new end.
         spec.run.end_time = Some(t);
         spec.run.steps = None;
+    }
+    if no_pictures {
+        spec.output.pictures = false;
     }
     let info = SceneInfo {
         name: spec.scene.name.clone(),
@@ -53,7 +243,16 @@ pub fn run(
         hash: scene_hash(&text),
         seed: spec.scene.seed,
     };
-    let built = build_scene(spec, &name, &base, threads).map_err(|e| e.to_string())?;
+    let built = build_scene(spec, &name, &base, threads).map_err(|e| match (e, until) {
+        // The end time came from the command line, not from the file.
+        (
+            SceneError::Invalid {
+                field, expected, ..
+            },
+            Some(t),
+        ) if field == "run.end_time" => format!("--until {t:e}: {expected}"),
+        (e, _) => e.to_string(),
+    })?;
     for w in &built.derived.warnings {
         eprintln!("warning: {w}");
     }
@@ -67,6 +266,8 @@ pub fn run(
         built.derived.steps,
         built.derived.effects.join(", ")
     );
+    let pictures = built.spec.output.pictures;
+    let observed = built.spec.observe.is_some();
     let bar = if quiet {
         ProgressBar::hidden()
     } else {
@@ -78,8 +279,9 @@ pub fn run(
         )
         .map_err(|e| e.to_string())?,
     );
+    let dir = folder.prepare()?.to_path_buf();
     let opts = RunOptions {
-        out: out.to_path_buf(),
+        out: dir.clone(),
         resume,
         also_accept: None,
     };
@@ -107,12 +309,51 @@ pub fn run(
             }
         }
     };
-    let report = run_scene(built, &info, &opts, &mut on_progress).map_err(|e| e.to_string())?;
+    let report = run_scene(built, &info, &opts, &mut on_progress)
+        .map_err(|e| folder.failed(e.to_string()))?;
     bar.finish_and_clear();
-    // Pictures: the sequence of frames coloured by layer tag, and the last
-    // frame by residence time, compressive force and speed.
+    let mut failed = Vec::new();
+    if pictures {
+        failed = draw_pictures(&dir, out, scene, observed);
+        if !failed.is_empty() {
+            let path = dir.join("summary.json");
+            if let Err(e) = append_summary_warnings(&path, &failed) {
+                eprintln!("warning: {e}");
+            }
+        }
+    }
+    folder.commit()?;
+    let s = &report.summary;
+    if report.already_finished {
+        eprintln!(
+            "the run had already ended at step {} (t = {:.4} s); its summary.json is kept as written",
+            s.steps, s.simulated_time
+        );
+    } else {
+        eprintln!(
+            "done: {} steps to t = {:.4} s in {:.1} s wall ({:.2} million particle-steps/s); wrote {}",
+            s.steps,
+            s.simulated_time,
+            s.wall_time.total,
+            s.throughput / 1e6,
+            out.display()
+        );
+    }
+    for w in s.warnings.iter().chain(&failed) {
+        eprintln!("warning: {w}");
+    }
+    Ok(())
+}
+
+/// Draws a run's pictures into `dir/pictures`: the sequence of frames
+/// coloured by layer tag, the last frame by speed and, with `[observe]`
+/// (`observed`), by residence time and compressive force, and the descent
+/// and age fields. Returns a warning per picture that could not be drawn:
+/// pictures are optional output and never fail a run. `out` is where the
+/// run folder ends up (`dir` until an overwrite is swapped in).
+fn draw_pictures(dir: &Path, out: &Path, scene: Option<&Path>, observed: bool) -> Vec<String> {
     let picture = |colour: &str, last: bool| crate::render::RenderArgs {
-        out: out.to_path_buf(),
+        out: dir.to_path_buf(),
         colour_by: colour.into(),
         every: 1,
         last,
@@ -124,29 +365,28 @@ pub fn run(
         no_walls: false,
         field: None,
     };
-    let mut drawn = Vec::new();
-    for (colour, last) in [
-        ("tag", false),
-        ("residence_time", true),
-        ("compressive_force", true),
-        ("speed", true),
-    ] {
-        match crate::render::run(&picture(colour, last)) {
-            Ok(()) => drawn.push(colour),
-            // Residence time and force exist only with [observe].
-            Err(e) if colour == "tag" || colour == "speed" => {
-                eprintln!("warning: no {colour} picture drawn: {e}")
-            }
-            Err(_) => {}
-        }
-    }
     let field = |name: &str| crate::render::RenderArgs {
         field: Some(name.into()),
         ..picture("tag", true)
     };
-    for name in ["descent", "age"] {
-        if crate::render::run(&field(name)).is_ok() {
-            drawn.push(name);
+    let mut jobs = vec![
+        ("tag", picture("tag", false)),
+        ("speed", picture("speed", true)),
+    ];
+    if observed {
+        jobs.push(("residence_time", picture("residence_time", true)));
+        jobs.push(("compressive_force", picture("compressive_force", true)));
+        jobs.push(("descent", field("descent")));
+        jobs.push(("age", field("age")));
+    }
+    let mut drawn = Vec::new();
+    let mut failed = Vec::new();
+    for (what, args) in &jobs {
+        match crate::render::run(args) {
+            Ok(()) => drawn.push(*what),
+            Err(e) => failed.push(format!(
+                "no {what} picture drawn: {e} (the run is complete; --no-pictures skips the pictures)"
+            )),
         }
     }
     if !drawn.is_empty() {
@@ -156,19 +396,7 @@ pub fn run(
             out.join("pictures").display()
         );
     }
-    let s = &report.summary;
-    eprintln!(
-        "done: {} steps to t = {:.4} s in {:.1} s wall ({:.2} million particle-steps/s); wrote {}",
-        s.steps,
-        s.simulated_time,
-        s.wall_time.total,
-        s.throughput / 1e6,
-        report.out.display()
-    );
-    for w in &s.warnings {
-        eprintln!("warning: {w}");
-    }
-    Ok(())
+    failed
 }
 
 /// One line of progress for logs: simulated time, share done, particles,
