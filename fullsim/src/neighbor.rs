@@ -22,6 +22,9 @@ pub struct CellGrid {
     /// Items of cell `c`: `items[start[c]..start[c+1]]`.
     start: Vec<u32>,
     items: Vec<u32>,
+    /// Position and radius of `items[k]` at `packed[k]` (cell order), when
+    /// built by [`CellGrid::build_packed`]; empty otherwise.
+    packed: Vec<[f64; 4]>,
 }
 
 impl CellGrid {
@@ -80,6 +83,55 @@ impl CellGrid {
             dims,
             start: count,
             items,
+            packed: Vec::new(),
+        }
+    }
+
+    /// As [`CellGrid::build`], keeping every point's position and radius in
+    /// cell order, for [`CellGrid::for_each_run`].
+    pub fn build_packed(points: &[Vec3], radius: &[f64], min_size: f64) -> Self {
+        let mut g = Self::build(points, min_size);
+        g.packed = g
+            .items
+            .iter()
+            .map(|&i| {
+                let (p, r) = (points[i as usize], radius[i as usize]);
+                [p.x, p.y, p.z, r]
+            })
+            .collect();
+        g
+    }
+
+    /// Calls `f(items, packed)` for the runs of consecutive cells that make
+    /// up the 27 cells around `p` (x-rows of up to three cells), in a fixed
+    /// order, leaving out the cells whose coordinate along `axis` is below
+    /// `min`; `packed` holds the items' positions and radii (the grid must
+    /// be built by [`CellGrid::build_packed`]).
+    #[inline]
+    pub fn for_each_run(
+        &self,
+        p: &Vec3,
+        (axis, min): (usize, usize),
+        mut f: impl FnMut(&[u32], &[[f64; 4]]),
+    ) {
+        let c = self.coords(p);
+        let lo = |k: usize| {
+            let l = c[k].saturating_sub(1);
+            if k == axis { l.max(min) } else { l }
+        };
+        let [cx, cy, cz] = c;
+        let [nx, ny, nz] = self.dims;
+        for z in lo(2)..=(cz + 1).min(nz - 1) {
+            for y in lo(1)..=(cy + 1).min(ny - 1) {
+                let row = (z * ny + y) * nx;
+                let x1 = (cx + 1).min(nx - 1);
+                if lo(0) > x1 {
+                    continue;
+                }
+                let (x0, x1) = (row + lo(0), row + x1);
+                let (a, b) = (self.start[x0] as usize, self.start[x1 + 1] as usize);
+                f(&self.items[a..b], &self.packed[a..b]);
+            }
         }
     }
 
@@ -272,8 +324,10 @@ pub fn rebuild_neighbor_list(
     let owned = particles.owned();
     let total = particles.len();
     let range = 2.0 * max_radius + skin;
-    let grid = CellGrid::build(&particles.pos, range);
+    let grid = CellGrid::build_packed(&particles.pos, &particles.radius, range);
     let slabs = Slabs::new(&particles.pos, range);
+    // A slab's width in cell edges (grid and slabs share the bounding box).
+    let cells_per_slab = grid.inv_size / slabs.inv_width;
     let pos = &particles.pos;
     let radius = &particles.radius;
     let body = &particles.body;
@@ -319,31 +373,48 @@ pub fn rebuild_neighbor_list(
             let hi = (lo + BLOCK).min(total);
             let mut counts = Vec::with_capacity(hi - lo);
             let mut nbr = Vec::with_capacity((hi - lo) * 8);
+            const RUN: usize = 64;
+            let mut near = [0u32; RUN];
             for &a in &rows[lo..hi] {
                 let a = a as usize;
                 let before = nbr.len();
                 let (xa, ra, ba, sa) = (pos[a], radius[a], body[a], slab[a]);
                 let (a_ghost, a_src) = (a >= owned, src(a));
-                grid.for_each_near(&xa, |j| {
-                    let b = j as usize;
-                    // Which pairs exist: owned-owned, and owned-ghost when
-                    // the owned index is below the ghost's source.
-                    let exists = match (a_ghost, b >= owned) {
-                        (false, false) => b != a,
-                        (false, true) => a < src(b),
-                        (true, false) => b < a_src,
-                        (true, true) => false,
-                    };
-                    // Listed in the row that comes first in slab order.
-                    if !exists || (slab[b], j) < (sa, a as u32) {
-                        return;
-                    }
-                    if ba != NO_BODY && body[b] == ba {
-                        return;
-                    }
-                    let reach = ra + radius[b] + skin;
-                    if (pos[b] - xa).norm_squared() < reach * reach {
-                        nbr.push(j);
+                // Cells that hold only spheres of slabs before this one's
+                // are skipped (their pairs are listed in the other row).
+                let first_cell = (f64::from(sa) * cells_per_slab * (1.0 - 1e-9)).floor() as usize;
+                grid.for_each_run(&xa, (slabs.axis, first_cell), |items, packed| {
+                    // PERF: the distance test first, over the run's packed
+                    // records without a branch (about one in six passes),
+                    // in chunks of a stack buffer; the other rules only for
+                    // those that pass.
+                    for (items, packed) in items.chunks(RUN).zip(packed.chunks(RUN)) {
+                        let mut m = 0usize;
+                        for (&j, q) in items.iter().zip(packed) {
+                            let reach = ra + q[3] + skin;
+                            let d = [q[0] - xa.x, q[1] - xa.y, q[2] - xa.z];
+                            near[m % RUN] = j;
+                            m += (d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < reach * reach) as usize;
+                        }
+                        for &j in &near[..m] {
+                            let b = j as usize;
+                            // Which pairs exist: owned-owned, and owned-ghost
+                            // when the owned index is below the ghost's source.
+                            let exists = match (a_ghost, b >= owned) {
+                                (false, false) => b != a,
+                                (false, true) => a < src(b),
+                                (true, false) => b < a_src,
+                                (true, true) => false,
+                            };
+                            // Listed in the row that comes first in slab order.
+                            if !exists || (slab[b], j) < (sa, a as u32) {
+                                continue;
+                            }
+                            if ba != NO_BODY && body[b] == ba {
+                                continue;
+                            }
+                            nbr.push(j);
+                        }
                     }
                 });
                 // Sorted candidates: memory order of j, and a slot order that
