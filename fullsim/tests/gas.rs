@@ -1047,3 +1047,97 @@ fn total_pressure_of_a_sudden_expansion_drops_by_borda_carnot() {
         sc.pressure_drop
     );
 }
+
+/// Eight beads under a gas column with no bed above them: the sample's
+/// bed-dependent scalars are not defined (NaN). Such a state used to be
+/// written as JSON `null` and refused on restore ("invalid type: null,
+/// expected f64"), so the run could not resume.
+#[test]
+fn a_gas_state_with_undefined_scalars_resumes_to_the_same_bits() {
+    use hoogoven_fullsim::io::{load_checkpoint, save_checkpoint};
+    use hoogoven_fullsim::scene::build_scene;
+    const COLUMN: &str = r#"
+[scene]
+name = "gas-column"
+seed = 1
+[run]
+steps = 300
+impact_speed = 1.0
+[[materials]]
+name = "glass"
+density = 2500
+shear_modulus = 1e7
+poisson = 0.25
+[[interactions]]
+between = ["*", "*"]
+restitution = 0.5
+static_friction = 0.5
+[[templates]]
+name = "bead"
+material = "glass"
+diameter = 0.02
+[[walls]]
+name = "bin"
+kind = "box"
+material = "glass"
+min = [-0.05, 0.0, 0.0]
+max = [0.05, 0.1, 0.4]
+open = ["+z"]
+[[insert]]
+template = "bead"
+method = "lattice"
+count = 8
+min = [-0.049, 0.001, 0.001]
+max = [0.049, 0.099, 0.2]
+[gas]
+cells = [2, 1, 8]
+min = [-0.05, 0.0, 0.0]
+max = [0.05, 0.1, 0.4]
+every = 50
+[[gas.inlets]]
+name = "bottom"
+min = [-0.05, -1.0, -0.01]
+max = [0.05, 1.0, 0.01]
+velocity = 0.5
+"#;
+    let build = || {
+        let spec = parse_scene(COLUMN, "column.toml").unwrap();
+        build_scene(spec, "column.toml", std::path::Path::new("."), Some(1)).unwrap()
+    };
+    let dir = std::env::temp_dir().join(format!("hoogoven-gas-nan-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let ckpt = dir.join("c.bin");
+    let mut a = build();
+    a.sim.run_steps(150).unwrap();
+    let gas = a
+        .sim
+        .effect_names()
+        .iter()
+        .position(|&e| e == "gas")
+        .unwrap();
+    let undefined = a.sim.effects()[gas].report()["observables"]
+        .as_object()
+        .unwrap()
+        .values()
+        .any(|v| v.is_null());
+    assert!(undefined, "the case needs an undefined scalar to test");
+    save_checkpoint(&ckpt, &a.sim, "nan").unwrap();
+    a.sim.run_steps(150).unwrap();
+    let mut b = build();
+    let restored = load_checkpoint(&ckpt, &mut b.sim, "nan");
+    let _ = std::fs::remove_dir_all(&dir);
+    restored.unwrap();
+    b.sim.run_steps(150).unwrap();
+    let bits = |s: &hoogoven_fullsim::sim::Simulation| -> Vec<u64> {
+        let p = &s.world.particles;
+        (0..p.owned())
+            .flat_map(|i| [p.pos[i].x, p.pos[i].y, p.pos[i].z, p.vel[i].z])
+            .map(f64::to_bits)
+            .collect()
+    };
+    assert_eq!(bits(&a.sim), bits(&b.sim));
+    assert_eq!(
+        a.sim.effects()[gas].report()["observables"],
+        b.sim.effects()[gas].report()["observables"]
+    );
+}

@@ -31,13 +31,34 @@ pub struct GasObserveSettings {
     pub average_from: f64,
 }
 
-/// Scalars of one sample.
+/// An f64 that may be NaN ("not defined in this sample") through serde:
+/// written as `null` (JSON has no NaN, and effect state reaches the
+/// checkpoint as a JSON tree), read back from `null` as NaN.
+mod nan_as_null {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(x: &f64, s: S) -> Result<S::Ok, S::Error> {
+        if x.is_nan() {
+            s.serialize_none()
+        } else {
+            s.serialize_f64(*x)
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+    }
+}
+
+/// Scalars of one sample; a scalar the sample does not define is NaN.
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct GasScalars {
     /// Share of the upward gas mass flow through the centre, above the
     /// burden [-] (NaN when nothing flows up).
+    #[serde(with = "nan_as_null")]
     pub centre_share: f64,
     /// Mean gauge pressure at the inlets (the pressure drop to the outlet) [Pa].
+    #[serde(with = "nan_as_null")]
     pub pressure_drop: f64,
     /// Drop of the total pressure `p + rho u^2 / 2` (interstitial `u`, the
     /// gas's mechanical energy per volume) from the inlets to the outlet,
@@ -45,13 +66,16 @@ pub struct GasScalars {
     /// energy the drag and friction take from each cubic metre of gas, so
     /// never negative; the static `pressure_drop` leaves out the jets'
     /// dynamic head and goes negative behind fast inlets.
-    #[serde(default)]
+    #[serde(default, with = "nan_as_null")]
     pub total_pressure_drop: f64,
     /// Mean interstitial gas speed in bed cells [m/s].
+    #[serde(with = "nan_as_null")]
     pub bed_gas_speed: f64,
     /// Mean superficial gas speed in bed cells [m/s].
+    #[serde(with = "nan_as_null")]
     pub bed_superficial_speed: f64,
     /// Height of the burden top (upper edge of the highest bed row) [m].
+    #[serde(with = "nan_as_null")]
     pub burden_top: f64,
 }
 
