@@ -14,23 +14,34 @@ use crate::particles::{NO_BODY, ParticleSet};
 use rayon::prelude::*;
 
 /// Uniform grid of cells over the bounding box of a set of points.
+///
+/// Dense (one entry per cell of the box) while the box needs at most
+/// `4 n + 64` cells; sparse otherwise (only the occupied cells, in order,
+/// found by binary search), so that spheres spread over a large, mostly
+/// empty box cost in proportion to their number, never to the box.
 #[derive(Clone, Debug, Default)]
 pub struct CellGrid {
     origin: Vec3,
     inv_size: f64,
     dims: [usize; 3],
-    /// Items of cell `c`: `items[start[c]..start[c+1]]`.
+    /// Items of cell `c`: `items[start[c]..start[c+1]]` (dense: `c` the
+    /// cell index; sparse: `c` the position in `keys`).
     start: Vec<u32>,
     items: Vec<u32>,
+    /// Sparse grids: the occupied cells' keys ([`CellGrid::key`]), in order.
+    keys: Vec<u64>,
     /// Position and radius of `items[k]` at `packed[k]` (cell order), when
     /// built by [`CellGrid::build_packed`]; empty otherwise.
     packed: Vec<[f64; 4]>,
 }
 
+/// Cells per axis of a sparse grid at most (21 bits of a key).
+const SPARSE_AXIS: usize = 1 << 21;
+
 impl CellGrid {
-    /// Bins `points` into cubic cells of edge at least `min_size` [m]. The
-    /// cell edge grows if the box would need more than `4 n + 64` cells, so
-    /// memory stays proportional to the number of points.
+    /// Bins `points` into cubic cells of edge `min_size` [m] (more only
+    /// beyond 2^21 cells along an axis). Points of one cell are in index
+    /// order; cells in (z, y, x) order.
     pub fn build(points: &[Vec3], min_size: f64) -> Self {
         let (mut lo, mut hi) = bounding_box(points);
         if points.is_empty() {
@@ -39,7 +50,6 @@ impl CellGrid {
         }
         let extent = hi - lo;
         let mut size = min_size.max(1e-12);
-        let budget = 4 * points.len() + 64;
         let dims_for = |s: f64| {
             [
                 (extent.x / s).floor() as usize + 1,
@@ -48,43 +58,87 @@ impl CellGrid {
             ]
         };
         let mut dims = dims_for(size);
-        while dims[0].saturating_mul(dims[1]).saturating_mul(dims[2]) > budget {
-            size *= 1.26;
+        while dims.iter().any(|&d| d > SPARSE_AXIS) {
+            size *= 2.0;
             dims = dims_for(size);
         }
-        let ncell = dims[0] * dims[1] * dims[2];
         let inv_size = 1.0 / size;
-        let cell_of = |p: &Vec3| -> usize {
-            let c = |v: f64, l: f64, n: usize| (((v - l) * inv_size) as usize).min(n - 1);
-            let (x, y, z) = (
-                c(p.x, lo.x, dims[0]),
-                c(p.y, lo.y, dims[1]),
-                c(p.z, lo.z, dims[2]),
-            );
-            (z * dims[1] + y) * dims[0] + x
-        };
-        let mut count = vec![0u32; ncell + 1];
-        let cells: Vec<u32> = points.iter().map(|p| cell_of(p) as u32).collect();
-        for &c in &cells {
-            count[c as usize + 1] += 1;
-        }
-        for c in 0..ncell {
-            count[c + 1] += count[c];
-        }
-        let mut fill = count.clone();
-        let mut items = vec![0u32; points.len()];
-        for (i, &c) in cells.iter().enumerate() {
-            items[fill[c as usize] as usize] = i as u32;
-            fill[c as usize] += 1;
-        }
-        CellGrid {
+        let mut g = CellGrid {
             origin: lo,
             inv_size,
             dims,
-            start: count,
-            items,
-            packed: Vec::new(),
+            ..Default::default()
+        };
+        let budget = 4 * points.len() + 64;
+        let cells = dims[0].saturating_mul(dims[1]).saturating_mul(dims[2]);
+        if cells <= budget {
+            let [nx, ny, _] = dims;
+            let index: Vec<u32> = points
+                .iter()
+                .map(|p| {
+                    let [x, y, z] = g.coords(p);
+                    ((z * ny + y) * nx + x) as u32
+                })
+                .collect();
+            let mut count = vec![0u32; cells + 1];
+            for &c in &index {
+                count[c as usize + 1] += 1;
+            }
+            for c in 0..cells {
+                count[c + 1] += count[c];
+            }
+            let mut fill = count.clone();
+            let mut items = vec![0u32; points.len()];
+            for (i, &c) in index.iter().enumerate() {
+                items[fill[c as usize] as usize] = i as u32;
+                fill[c as usize] += 1;
+            }
+            g.start = count;
+            g.items = items;
+        } else {
+            let mut keyed: Vec<(u64, u32)> = points
+                .iter()
+                .enumerate()
+                .map(|(i, p)| (Self::key(g.coords(p)), i as u32))
+                .collect();
+            keyed.sort_unstable();
+            for (k, &(key, i)) in keyed.iter().enumerate() {
+                if g.keys.last() != Some(&key) {
+                    g.keys.push(key);
+                    g.start.push(k as u32);
+                }
+                g.items.push(i);
+            }
+            g.start.push(points.len() as u32);
         }
+        g
+    }
+
+    /// Key of a sparse grid's cell: z, y, x in 21 bits each, so keys sort
+    /// in the dense grid's cell order.
+    #[inline]
+    fn key([x, y, z]: [usize; 3]) -> u64 {
+        (z as u64) << 42 | (y as u64) << 21 | x as u64
+    }
+
+    /// The items of the cells `x0..=x1` of the x-row (y, z), as a range of
+    /// `items` (consecutive cells of a row are consecutive in both layouts).
+    #[inline]
+    fn row_items(&self, z: usize, y: usize, x0: usize, x1: usize) -> core::ops::Range<usize> {
+        if self.keys.is_empty() {
+            let row = (z * self.dims[1] + y) * self.dims[0];
+            self.start[row + x0] as usize..self.start[row + x1 + 1] as usize
+        } else {
+            let a = self.keys.partition_point(|&k| k < Self::key([x0, y, z]));
+            let b = self.keys.partition_point(|&k| k <= Self::key([x1, y, z]));
+            self.start[a] as usize..self.start[b] as usize
+        }
+    }
+
+    /// Number of cells held (at most `4 n + 64` for `n` points, whatever
+    /// the box they span).
+    pub fn cell_count(&self) -> usize {
+        self.start.len().saturating_sub(1)
     }
 
     /// As [`CellGrid::build`], keeping every point's position and radius in
@@ -123,14 +177,12 @@ impl CellGrid {
         let [nx, ny, nz] = self.dims;
         for z in lo(2)..=(cz + 1).min(nz - 1) {
             for y in lo(1)..=(cy + 1).min(ny - 1) {
-                let row = (z * ny + y) * nx;
                 let x1 = (cx + 1).min(nx - 1);
                 if lo(0) > x1 {
                     continue;
                 }
-                let (x0, x1) = (row + lo(0), row + x1);
-                let (a, b) = (self.start[x0] as usize, self.start[x1 + 1] as usize);
-                f(&self.items[a..b], &self.packed[a..b]);
+                let r = self.row_items(z, y, lo(0), x1);
+                f(&self.items[r.clone()], &self.packed[r]);
             }
         }
     }
@@ -156,11 +208,8 @@ impl CellGrid {
         let [nx, ny, nz] = self.dims;
         for z in cz.saturating_sub(1)..=(cz + 1).min(nz - 1) {
             for y in cy.saturating_sub(1)..=(cy + 1).min(ny - 1) {
-                let row = (z * ny + y) * nx;
-                let x0 = row + cx.saturating_sub(1);
-                let x1 = row + (cx + 1).min(nx - 1);
-                let (a, b) = (self.start[x0] as usize, self.start[x1 + 1] as usize);
-                for &j in &self.items[a..b] {
+                let r = self.row_items(z, y, cx.saturating_sub(1), (cx + 1).min(nx - 1));
+                for &j in &self.items[r] {
                     f(j);
                 }
             }
@@ -171,15 +220,9 @@ impl CellGrid {
     pub fn for_each_in_box(&self, lo: &Vec3, hi: &Vec3, mut f: impl FnMut(u32)) {
         let a = self.coords(lo);
         let b = self.coords(hi);
-        let [nx, ny, _] = self.dims;
         for z in a[2]..=b[2] {
             for y in a[1]..=b[1] {
-                let row = (z * ny + y) * nx;
-                let (s, e) = (
-                    self.start[row + a[0]] as usize,
-                    self.start[row + b[0] + 1] as usize,
-                );
-                for &j in &self.items[s..e] {
+                for &j in &self.items[self.row_items(z, y, a[0], b[0])] {
                     f(j);
                 }
             }

@@ -1506,3 +1506,58 @@ fn scene_errors_name_field_value_and_range() {
         &["bad.toml:", "unknown field `step`"],
     );
 }
+
+/// Issue 24 item 5: the neighbor search costs in proportion to the spheres,
+/// not to the empty box they span. Spheres at the corners of a 32 m box,
+/// and a 1 000-sphere bed with one sphere thrown 1 km away, keep the cell
+/// grid within `4 n + 64` cells, and the grid still finds every pair within
+/// the range (checked against all pairs) without visiting more candidates
+/// than the bed's own density gives.
+#[test]
+fn the_cell_grid_grows_with_the_spheres_not_with_the_box() {
+    use hoogoven_fullsim::neighbor::CellGrid;
+    let corners = [Vec3::new(-16.0, -16.0, 0.0), Vec3::new(16.0, 16.0, 32.0)];
+    let g = CellGrid::build(&corners, 0.022);
+    assert!(g.cell_count() <= 4 * 2 + 64, "{} cells", g.cell_count());
+    // A 10 x 10 x 10 lattice of spacing 0.02 m, jittered, and one far away.
+    let mut pts: Vec<Vec3> = (0..1000)
+        .map(|i| {
+            let (x, y, z) = (i % 10, (i / 10) % 10, i / 100);
+            let j = (i as f64 * 0.618_033_988_7).fract() * 0.004;
+            Vec3::new(
+                x as f64 * 0.02 + j,
+                y as f64 * 0.02 - j,
+                z as f64 * 0.02 + 0.5 * j,
+            )
+        })
+        .collect();
+    pts.push(Vec3::new(1000.0, 0.0, 0.0));
+    let range = 0.022;
+    let g = CellGrid::build(&pts, range);
+    assert!(
+        g.cell_count() <= 4 * pts.len() + 64,
+        "{} cells for {} points",
+        g.cell_count(),
+        pts.len()
+    );
+    let mut visited = 0usize;
+    for (i, p) in pts.iter().enumerate() {
+        let mut found = Vec::new();
+        g.for_each_near(p, |j| found.push(j as usize));
+        visited += found.len();
+        for (j, q) in pts.iter().enumerate() {
+            if j != i && (p - q).norm() < range {
+                assert!(
+                    found.contains(&j),
+                    "pair {i}-{j} at {} m missed",
+                    (p - q).norm()
+                );
+            }
+        }
+    }
+    // The far sphere must not coarsen the bed's cells: at most the 27 cells
+    // of edge `range` around each sphere, about 27 x 1.3 spheres at this
+    // spacing (a coarsened grid visits the whole bed from every sphere).
+    let per_sphere = visited as f64 / pts.len() as f64;
+    assert!(per_sphere < 60.0, "{per_sphere:.0} candidates per sphere");
+}
