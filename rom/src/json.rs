@@ -1,9 +1,12 @@
 //! std helpers around the model: reading and writing model files by path,
 //! and the JSON views of a model (for people and provenance) and of an answer.
 //!
-//! Owns: the file-path wrappers (errors name the file) and JSON shapes.
+//! Owns: the file-path wrappers (errors name the file), JSON shapes, the
+//! strict JSON reading of requests (a key twice is an error) and the short
+//! form of numbers in messages.
 //! Must not: evaluate anything itself (answers come from `Model::query`).
 
+use std::fmt;
 use std::format;
 use std::path::Path;
 use std::string::{String, ToString};
@@ -35,6 +38,94 @@ pub fn write_model(model: &Model, path: &Path) -> Result<(), String> {
     let bytes = model_to_bytes(model).map_err(|e| format!("{}: {e}", path.display()))?;
     std::fs::write(path, bytes)
         .map_err(|e| format!("{}: cannot write the model file: {e}", path.display()))
+}
+
+/// `x` for a message: as Rust prints it when that is short, in exponent
+/// form (`1e308`, `2.5e-9`) when it is very large or very small (plain
+/// `{}` prints 1e308 as 309 digits).
+pub fn fmt_number(x: f64) -> String {
+    let a = x.abs();
+    if a == 0.0 || !a.is_finite() || (1e-5..1e16).contains(&a) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
+/// A JSON value read strictly: an object with a key twice is an error
+/// naming the key (serde_json's `Value` keeps the last one silently).
+struct StrictValue(Value);
+
+impl<'de> serde::Deserialize<'de> for StrictValue {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        d.deserialize_any(StrictVisitor)
+    }
+}
+
+struct StrictVisitor;
+
+impl<'de> serde::de::Visitor<'de> for StrictVisitor {
+    type Value = StrictValue;
+
+    fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str("a JSON value")
+    }
+    fn visit_bool<E>(self, v: bool) -> Result<StrictValue, E> {
+        Ok(StrictValue(Value::Bool(v)))
+    }
+    fn visit_i64<E>(self, v: i64) -> Result<StrictValue, E> {
+        Ok(StrictValue(Value::from(v)))
+    }
+    fn visit_u64<E>(self, v: u64) -> Result<StrictValue, E> {
+        Ok(StrictValue(Value::from(v)))
+    }
+    fn visit_f64<E>(self, v: f64) -> Result<StrictValue, E> {
+        Ok(StrictValue(Value::from(v)))
+    }
+    fn visit_str<E>(self, v: &str) -> Result<StrictValue, E> {
+        Ok(StrictValue(Value::String(v.to_string())))
+    }
+    fn visit_string<E>(self, v: String) -> Result<StrictValue, E> {
+        Ok(StrictValue(Value::String(v)))
+    }
+    fn visit_unit<E>(self) -> Result<StrictValue, E> {
+        Ok(StrictValue(Value::Null))
+    }
+    fn visit_none<E>(self) -> Result<StrictValue, E> {
+        Ok(StrictValue(Value::Null))
+    }
+    fn visit_some<D: serde::Deserializer<'de>>(self, d: D) -> Result<StrictValue, D::Error> {
+        serde::Deserialize::deserialize(d)
+    }
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<StrictValue, A::Error> {
+        let mut items = Vec::new();
+        while let Some(StrictValue(v)) = seq.next_element()? {
+            items.push(v);
+        }
+        Ok(StrictValue(Value::Array(items)))
+    }
+    fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<StrictValue, A::Error> {
+        let mut out = Map::new();
+        while let Some(key) = map.next_key::<String>()? {
+            if out.contains_key(&key) {
+                return Err(serde::de::Error::custom(format!(
+                    "duplicate key {key:?}: each key may appear once"
+                )));
+            }
+            let StrictValue(v) = map.next_value()?;
+            out.insert(key, v);
+        }
+        Ok(StrictValue(Value::Object(out)))
+    }
+}
+
+/// Reads JSON from `bytes`, refusing an object with a key twice (the error
+/// names the key, line and column).
+pub fn parse_json_strict(bytes: &[u8]) -> Result<Value, serde_json::Error> {
+    let mut de = serde_json::Deserializer::from_slice(bytes);
+    let StrictValue(v) = serde::Deserialize::deserialize(&mut de)?;
+    de.end()?;
+    Ok(v)
 }
 
 fn bound(x: f64) -> Value {
@@ -161,9 +252,15 @@ pub fn describe_params(model: &Model) -> String {
         .params
         .iter()
         .map(|p| {
-            format!("{} [{}, {}] {}", p.name, p.min, p.max, p.units)
-                .trim_end()
-                .to_string()
+            format!(
+                "{} [{}, {}] {}",
+                p.name,
+                fmt_number(p.min),
+                fmt_number(p.max),
+                p.units
+            )
+            .trim_end()
+            .to_string()
         })
         .collect::<Vec<_>>()
         .join(", ")

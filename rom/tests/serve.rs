@@ -1,28 +1,72 @@
 //! The HTTP server over loopback: health, model description, a query with
 //! its answer equal to `Model::query`'s, and the refusals (unknown or missing
 //! parameter, bad JSON, oversized body, missing length, wrong method, unknown
-//! path) with the right status codes. Bounded: the server stops by itself
-//! after the requests of the test.
+//! path) with the right status codes; the ambiguous requests RFC 9112 and a
+//! strict JSON reading refuse (duplicate keys, conflicting Content-Length,
+//! unknown keys, `Transfer-Encoding: identity`), `Expect: 100-continue`
+//! answered once; the connection cap answering 503 with `Retry-After`;
+//! slow clients cut at the request deadline while a fast one is answered.
+//! Bounded: every server stops by itself after the requests (or the time)
+//! of its test.
 
 use std::io::{Read, Write};
 use std::net::{TcpListener, TcpStream};
 use std::sync::Arc;
 use std::time::Duration;
 
+use hoogoven_rom::Model;
 use hoogoven_rom::dataset::Dataset;
 use hoogoven_rom::fit::{BasisChoice, FitOptions, fit_dataset};
-use hoogoven_rom::serve::{ServeLimits, serve};
+use hoogoven_rom::serve::{ServeLimits, serve, timeout_from_secs};
 use serde_json::Value;
+use std::net::SocketAddr;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::time::Instant;
 
-fn request(addr: std::net::SocketAddr, raw: &[u8]) -> (u16, Value) {
+fn example_model() -> Arc<Model> {
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/example-dataset.json");
+    let ds = Dataset::from_path(&path).unwrap();
+    let options = FitOptions {
+        ranks: vec![1, 2],
+        bases: vec![BasisChoice::Legendre { degree: 2 }],
+        ridges: vec![1e-8],
+        ..FitOptions::default()
+    };
+    Arc::new(fit_dataset(&ds, &options).unwrap())
+}
+
+/// Starts a server on a free loopback port in its own thread.
+fn start(model: &Arc<Model>, limits: ServeLimits) -> (SocketAddr, std::thread::JoinHandle<()>) {
+    let listener = TcpListener::bind("127.0.0.1:0").unwrap();
+    let addr = listener.local_addr().unwrap();
+    let model = Arc::clone(model);
+    let handle = std::thread::spawn(move || serve(model, listener, limits).unwrap());
+    (addr, handle)
+}
+
+/// Sends `raw` and reads the whole answer as text (status lines, heads,
+/// bodies), whatever it holds.
+fn exchange(addr: SocketAddr, raw: &[u8]) -> String {
     let mut s = TcpStream::connect(addr).unwrap();
     s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
     s.write_all(raw).unwrap();
     let mut out = String::new();
     s.read_to_string(&mut out).unwrap();
-    let status: u16 = out.split(' ').nth(1).unwrap().parse().unwrap();
+    out
+}
+
+fn status_of(text: &str) -> u16 {
+    text.split(' ')
+        .nth(1)
+        .and_then(|c| c.parse().ok())
+        .unwrap_or(0)
+}
+
+fn request(addr: std::net::SocketAddr, raw: &[u8]) -> (u16, Value) {
+    let out = exchange(addr, raw);
     let body = out.split("\r\n\r\n").nth(1).unwrap();
-    (status, serde_json::from_str(body).unwrap())
+    (status_of(&out), serde_json::from_str(body).unwrap())
 }
 
 fn post(addr: std::net::SocketAddr, body: &str) -> (u16, Value) {
@@ -35,22 +79,13 @@ fn post(addr: std::net::SocketAddr, body: &str) -> (u16, Value) {
 
 #[test]
 fn server_answers_validates_and_limits() {
-    let path =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/example-dataset.json");
-    let ds = Dataset::from_path(&path).unwrap();
-    let options = FitOptions {
-        ranks: vec![1, 2],
-        bases: vec![BasisChoice::Legendre { degree: 2 }],
-        ridges: vec![1e-8],
-        ..FitOptions::default()
-    };
-    let model = Arc::new(fit_dataset(&ds, &options).unwrap());
+    let model = example_model();
     let listener = TcpListener::bind("127.0.0.1:0").unwrap();
     let addr = listener.local_addr().unwrap();
     let limits = ServeLimits {
         max_body_bytes: 1024,
         timeout: Duration::from_secs(5),
-        max_requests: Some(10),
+        max_requests: Some(11),
         ..ServeLimits::default()
     };
     let server = {
@@ -121,5 +156,278 @@ fn server_answers_validates_and_limits() {
     let (st, _) = request(addr, b"DELETE /model HTTP/1.1\r\n\r\n");
     assert_eq!(st, 405);
 
+    let long = format!(
+        "GET /health HTTP/1.1\r\nX-Long: {}\r\n\r\n",
+        "y".repeat(9000)
+    );
+    assert_eq!(status_of(&exchange(addr, long.as_bytes())), 431);
+
     server.join().unwrap().unwrap();
+}
+
+/// Requests whose meaning is ambiguous are refused, not guessed: a JSON
+/// object with a key twice (serde_json kept the last), two different
+/// Content-Length headers (RFC 9112 6.3: 400), a top-level key other than
+/// `params` (was ignored), `Transfer-Encoding: identity` (chunked not the
+/// final coding: RFC 9112 6.3 says 400; it was refused as chunked, 411).
+/// A chunked body is read. `Expect: 100-continue` gets its interim 100 at
+/// once (clients waited a second for it) and exactly one final answer.
+#[test]
+fn server_refuses_ambiguous_requests() {
+    let model = example_model();
+    let limits = ServeLimits {
+        max_body_bytes: 1024,
+        max_requests: Some(8),
+        ..ServeLimits::default()
+    };
+    let (addr, server) = start(&model, limits);
+
+    let (st, v) = post(
+        addr,
+        r#"{"params": {"raceway_rate": 0.0015, "ore_coke": 3.0, "raceway_rate": 0.0019}}"#,
+    );
+    assert_eq!(st, 400, "{v}");
+    let e = v["error"].as_str().unwrap();
+    assert!(e.contains("duplicate key \"raceway_rate\""), "{e}");
+
+    let (st, v) = post(
+        addr,
+        r#"{"params": {"ore_coke": 3.0}, "params": {"ore_coke": 4.0}}"#,
+    );
+    assert_eq!(st, 400, "{v}");
+    assert!(v["error"].as_str().unwrap().contains("\"params\""));
+
+    let (st, v) = post(
+        addr,
+        r#"{"params": {"raceway_rate": 0.0015, "ore_coke": 3.0}, "mode": "fast"}"#,
+    );
+    assert_eq!(st, 400, "{v}");
+    let e = v["error"].as_str().unwrap();
+    assert!(e.contains("unknown key \"mode\""), "{e}");
+
+    let body = r#"{"params": {"raceway_rate": 0.0015, "ore_coke": 3.0}}"#;
+    let out = exchange(
+        addr,
+        format!(
+            "POST /query HTTP/1.1\r\nHost: x\r\nContent-Length: {}\r\nContent-Length: {}\r\n\r\n{body}",
+            body.len(),
+            body.len() + 1
+        )
+        .as_bytes(),
+    );
+    assert_eq!(status_of(&out), 400, "{out}");
+
+    let out = exchange(
+        addr,
+        format!(
+            "POST /query HTTP/1.1\r\nHost: x\r\nTransfer-Encoding: identity\r\nContent-Length: {}\r\n\r\n{body}",
+            body.len()
+        )
+        .as_bytes(),
+    );
+    assert_eq!(status_of(&out), 400, "{out}");
+
+    let out = exchange(
+        addr,
+        format!(
+            "POST /query HTTP/1.1\r\nHost: x\r\nTransfer-Encoding: chunked\r\n\r\n{:x}\r\n{body}\r\n0\r\n\r\n",
+            body.len()
+        )
+        .as_bytes(),
+    );
+    assert_eq!(status_of(&out), 200, "{out}");
+
+    // Expect: 100-continue, as curl sends it: wait (curl: up to 1 s) for
+    // the interim answer, then send the body. The interim 100 must come at
+    // once (it never came: each such client waited its second out).
+    let mut s = TcpStream::connect(addr).unwrap();
+    s.set_read_timeout(Some(Duration::from_secs(1))).unwrap();
+    write!(
+        s,
+        "POST /query HTTP/1.1\r\nHost: x\r\nExpect: 100-continue\r\nContent-Length: {}\r\n\r\n",
+        body.len()
+    )
+    .unwrap();
+    let asked = Instant::now();
+    let mut interim = [0u8; 256];
+    let n = s.read(&mut interim).unwrap_or(0);
+    let interim = String::from_utf8_lossy(&interim[..n]).into_owned();
+    assert!(
+        interim.starts_with("HTTP/1.1 100 Continue\r\n"),
+        "{interim:?}"
+    );
+    assert!(asked.elapsed() < Duration::from_millis(500));
+    s.write_all(body.as_bytes()).unwrap();
+    s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+    let mut rest = String::new();
+    s.read_to_string(&mut rest).unwrap();
+    let all = interim + &rest;
+    let finals: Vec<&str> = all
+        .lines()
+        .filter(|l| l.starts_with("HTTP/1.") && !l.contains(" 100 "))
+        .collect();
+    assert_eq!(finals.len(), 1, "exactly one final answer:\n{all}");
+    assert!(finals[0].contains(" 200 "), "{all}");
+    assert_eq!(all.matches(" 100 Continue").count(), 1, "{all}");
+
+    // Too large by its Content-Length: refused at once, no 100, one answer.
+    let out = exchange(
+        addr,
+        b"POST /query HTTP/1.1\r\nHost: x\r\nExpect: 100-continue\r\nContent-Length: 5000\r\n\r\n",
+    );
+    assert_eq!(status_of(&out), 413, "{out}");
+    assert_eq!(out.matches("HTTP/1.1 ").count(), 1, "{out}");
+
+    server.join().unwrap();
+}
+
+/// Over the connection cap a client is told so: 503 with `Retry-After`,
+/// a JSON body, and the connection closed gently (it used to be reset when
+/// the client had sent its request, so the 503 was lost).
+#[test]
+fn over_the_connection_cap_clients_get_503_with_retry_after() {
+    let model = example_model();
+    let limits = ServeLimits {
+        max_connections: 2,
+        timeout: Duration::from_millis(1500),
+        max_requests: Some(3),
+        ..ServeLimits::default()
+    };
+    let (addr, server) = start(&model, limits);
+    let idle: Vec<TcpStream> = (0..2).map(|_| TcpStream::connect(addr).unwrap()).collect();
+    std::thread::sleep(Duration::from_millis(200));
+    let out = exchange(
+        addr,
+        format!(
+            "POST /query HTTP/1.1\r\nHost: x\r\nContent-Length: 2000\r\n\r\n{}",
+            "x".repeat(2000)
+        )
+        .as_bytes(),
+    );
+    assert_eq!(status_of(&out), 503, "{out}");
+    let (head, body) = out.split_once("\r\n\r\n").unwrap();
+    assert!(
+        head.to_ascii_lowercase().contains("\r\nretry-after: 1\r\n"),
+        "{head}"
+    );
+    let v: Value = serde_json::from_str(body).unwrap();
+    assert!(
+        v["error"].as_str().unwrap().contains("2 connections"),
+        "{v}"
+    );
+    drop(idle);
+    server.join().unwrap();
+}
+
+/// Slow clients cannot lock others out. The timeout used to be per read,
+/// so 33 clients dripping one byte per 0.5 s held every connection for as
+/// long as they dripped and everyone else got 503. Here 40 such clients
+/// drip (and reconnect when cut) for 4 s against a 1.5 s request deadline:
+/// each is answered 408 by the deadline, and a fast client querying every
+/// 100 ms is answered 200 each time within 1 s.
+#[test]
+fn slow_clients_are_cut_at_the_deadline_while_a_fast_client_is_answered() {
+    let model = example_model();
+    let deadline = Duration::from_millis(1500);
+    let limits = ServeLimits {
+        timeout: deadline,
+        max_uptime: Some(Duration::from_secs(6)),
+        ..ServeLimits::default()
+    };
+    let (addr, server) = start(&model, limits);
+    let stop = Arc::new(AtomicBool::new(false));
+    let cut = Arc::new(AtomicUsize::new(0));
+    let held_too_long = Arc::new(AtomicUsize::new(0));
+    let drippers: Vec<_> = (0..40)
+        .map(|_| {
+            let (stop, cut, held_too_long) = (
+                Arc::clone(&stop),
+                Arc::clone(&cut),
+                Arc::clone(&held_too_long),
+            );
+            std::thread::spawn(move || {
+                let head = b"POST /query HTTP/1.1\r\nHost: x\r\nX-Slow: dripdripdripdripdripdrip";
+                while !stop.load(Ordering::SeqCst) {
+                    let Ok(mut s) = TcpStream::connect(addr) else {
+                        continue;
+                    };
+                    let since = Instant::now();
+                    s.set_read_timeout(Some(Duration::from_millis(1))).unwrap();
+                    let mut answer = Vec::new();
+                    for &b in head.iter().cycle() {
+                        if stop.load(Ordering::SeqCst) || s.write_all(&[b]).is_err() {
+                            break;
+                        }
+                        let mut buf = [0u8; 512];
+                        match s.read(&mut buf) {
+                            Ok(0) => break,
+                            Ok(n) => answer.extend_from_slice(&buf[..n]),
+                            Err(_) => {}
+                        }
+                        if !answer.is_empty() {
+                            break;
+                        }
+                        std::thread::sleep(Duration::from_millis(500));
+                    }
+                    if answer.starts_with(b"HTTP/1.1 408 ") {
+                        cut.fetch_add(1, Ordering::SeqCst);
+                    }
+                    if since.elapsed() > deadline + Duration::from_millis(1000)
+                        && !stop.load(Ordering::SeqCst)
+                    {
+                        held_too_long.fetch_add(1, Ordering::SeqCst);
+                    }
+                }
+            })
+        })
+        .collect();
+    std::thread::sleep(Duration::from_millis(300));
+    let started = Instant::now();
+    let mut answered = 0;
+    while started.elapsed() < Duration::from_secs(4) {
+        let t = Instant::now();
+        let body = r#"{"params": {"raceway_rate": 0.0015, "ore_coke": 3.0}}"#;
+        let mut s = TcpStream::connect(addr).unwrap();
+        s.set_read_timeout(Some(Duration::from_secs(1))).unwrap();
+        write!(
+            s,
+            "POST /query HTTP/1.1\r\nHost: x\r\nContent-Length: {}\r\n\r\n{body}",
+            body.len()
+        )
+        .unwrap();
+        let mut out = String::new();
+        let read = s.read_to_string(&mut out);
+        assert!(read.is_ok(), "fast client: no answer within 1 s: {read:?}");
+        assert_eq!(status_of(&out), 200, "fast client: {out}");
+        assert!(t.elapsed() < Duration::from_secs(1));
+        answered += 1;
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    stop.store(true, Ordering::SeqCst);
+    for d in drippers {
+        d.join().unwrap();
+    }
+    assert!(answered >= 20, "{answered} fast answers");
+    assert!(
+        cut.load(Ordering::SeqCst) >= 40,
+        "{} slow clients answered 408",
+        cut.load(Ordering::SeqCst)
+    );
+    assert_eq!(held_too_long.load(Ordering::SeqCst), 0);
+    server.join().unwrap();
+}
+
+/// `hoogoven serve --timeout 1e300` used to panic after printing
+/// "serving" (a Duration cannot hold it): the deadline is checked first,
+/// and the error shows the number short.
+#[test]
+fn out_of_range_deadlines_are_refused_with_the_number() {
+    assert_eq!(timeout_from_secs(2.5), Ok(Duration::from_millis(2500)));
+    for bad in [1e300, 0.0, -1.0, f64::NAN, f64::INFINITY, 1e-12] {
+        let e = timeout_from_secs(bad).unwrap_err();
+        assert!(e.contains("3600"), "{e}");
+        assert!(e.len() < 160, "{e}");
+    }
+    let e = timeout_from_secs(1e300).unwrap_err();
+    assert!(e.contains("1e300"), "{e}");
 }
