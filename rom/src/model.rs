@@ -275,7 +275,9 @@ pub struct Answer {
     /// Number of values (all groups).
     pub n_values: usize,
     /// Per parameter: how far outside the training box the query was, in
-    /// units of the box width (0 inside; 0.5 = half a width beyond an end).
+    /// units of the box width (0 inside; 0.5 = half a width beyond an end;
+    /// always finite: saturates at `f64::MAX` for a query so far out that
+    /// the distance overflows).
     pub out_of_box: [f64; MAX_PARAMS],
     /// The values [output units], evaluated at the query moved to the
     /// nearest point of the box when it was outside.
@@ -318,6 +320,15 @@ impl Answer {
     }
 }
 
+/// How far outside the box a query is, `excess / width` [box widths],
+/// kept finite and positive: a huge query over a narrow box (1e308 over a
+/// width of 0.001) would overflow to infinity (`null` in JSON) and saturates
+/// at `f64::MAX` (C's `DBL_MAX`); a distance too small for an `f64` (or a
+/// width that overflowed) is `f64::MIN_POSITIVE`, still flagged as outside.
+fn out_of_box_distance(excess: f64, width: f64) -> f64 {
+    (excess / width).clamp(f64::MIN_POSITIVE, f64::MAX)
+}
+
 impl Model {
     /// Total number of values over all groups.
     pub fn n_values(&self) -> usize {
@@ -356,9 +367,9 @@ impl Model {
             let w = p.max - p.min;
             let x = params[i];
             let (d, xc) = if x < p.min {
-                ((p.min - x) / w, p.min)
+                (out_of_box_distance(p.min - x, w), p.min)
             } else if x > p.max {
-                ((x - p.max) / w, p.max)
+                (out_of_box_distance(x - p.max, w), p.max)
             } else {
                 (0.0, x)
             };

@@ -17,7 +17,7 @@ use std::time::Duration;
 use hoogoven_rom::Model;
 use hoogoven_rom::dataset::Dataset;
 use hoogoven_rom::fit::{BasisChoice, FitOptions, fit_dataset};
-use hoogoven_rom::serve::{ServeLimits, serve, timeout_from_secs};
+use hoogoven_rom::serve::{ServeLimits, route, serve, timeout_from_secs};
 use serde_json::Value;
 use std::net::SocketAddr;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -430,4 +430,28 @@ fn out_of_range_deadlines_are_refused_with_the_number() {
     }
     let e = timeout_from_secs(1e300).unwrap_err();
     assert!(e.contains("1e300"), "{e}");
+}
+
+/// A parameter of 1e308 over a box 0.001 wide is 1e311 widths out, which
+/// overflowed to infinity: `null` in the JSON answer, inf in the C ABI. The
+/// distance now saturates at `f64::MAX` (documented) and stays flagged.
+#[test]
+fn a_huge_parameter_is_out_of_the_box_by_a_finite_distance() {
+    let model = example_model();
+    for x in [1e308, -1e308, f64::MAX] {
+        let body = format!(r#"{{"params": {{"raceway_rate": {x:e}, "ore_coke": 3.0}}}}"#);
+        let r = route(&model, "POST", "/query", body.as_bytes());
+        assert_eq!(r.status, 200, "{}", r.body);
+        assert_eq!(r.body["inside_box"], false);
+        assert_eq!(
+            r.body["out_of_box"]["raceway_rate"].as_f64(),
+            Some(f64::MAX),
+            "{x:e}: {}",
+            r.body
+        );
+        assert_eq!(r.body["max_out_of_box"].as_f64(), Some(f64::MAX));
+        let a = model.query(&[x, 3.0]).unwrap();
+        assert_eq!(a.out_of_box[0], f64::MAX);
+        assert_eq!(a.out_of_box[1], 0.0);
+    }
 }
