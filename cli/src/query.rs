@@ -6,7 +6,9 @@
 
 use std::path::PathBuf;
 
-use hoogoven_rom::json::{answer_json, model_summary_json, params_from_assignments, read_model};
+use hoogoven_rom::json::{
+    answer_json, fmt_number, model_summary_json, params_from_assignments, read_model,
+};
 
 /// Arguments of `hoogoven query`.
 #[derive(clap::Args)]
@@ -66,9 +68,9 @@ pub fn run(args: &QueryArgs) -> Result<(), String> {
         let answer = model.query(&params).map_err(|e| e.to_string())?;
         if !answer.inside() {
             eprintln!(
-                "warning: the query is outside the training box (up to {:.3} box widths); \
+                "warning: the query is outside the training box (up to {} box widths); \
                  values are those at the nearest point of the box",
-                answer.max_out_of_box()
+                fmt_number(answer.max_out_of_box())
             );
         }
         answer_json(&model, &params, &answer)
@@ -79,13 +81,50 @@ pub fn run(args: &QueryArgs) -> Result<(), String> {
         serde_json::to_string_pretty(&value)
     }
     .map_err(|e| e.to_string())?;
-    // A reader that closed the pipe early (`| head -1`) has what it wanted:
-    // not an error, and never a panic.
-    use std::io::Write;
-    match writeln!(std::io::stdout(), "{text}") {
+    write_answer(&mut std::io::stdout(), &text)
+}
+
+/// Writes the answer and a newline. A reader that closed the pipe early
+/// (`| head -1`) has what it wanted: not an error, and never a panic (as
+/// `println!` would).
+fn write_answer(out: &mut impl std::io::Write, text: &str) -> Result<(), String> {
+    match writeln!(out, "{text}").and_then(|()| out.flush()) {
         Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
             Err(format!("cannot write the answer: {e}"))
         }
         _ => Ok(()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::write_answer;
+    use std::io::{Error, ErrorKind, Write};
+
+    /// A writer whose reader has gone, or whose disk is full.
+    struct Failing(ErrorKind);
+
+    impl Write for Failing {
+        fn write(&mut self, _: &[u8]) -> std::io::Result<usize> {
+            Err(Error::from(self.0))
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Err(Error::from(self.0))
+        }
+    }
+
+    /// `hoogoven query ... | head -1`: the closed pipe is not an error and
+    /// not a panic; any other write failure is an error that says so.
+    #[test]
+    fn a_closed_pipe_ends_the_answer_quietly() {
+        assert_eq!(
+            write_answer(&mut Failing(ErrorKind::BrokenPipe), "{}"),
+            Ok(())
+        );
+        let e = write_answer(&mut Failing(ErrorKind::StorageFull), "{}").unwrap_err();
+        assert!(e.starts_with("cannot write the answer"), "{e}");
+        let mut ok = Vec::new();
+        assert_eq!(write_answer(&mut ok, "{\"a\": 1}"), Ok(()));
+        assert_eq!(ok, b"{\"a\": 1}\n");
     }
 }

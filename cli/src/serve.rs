@@ -8,10 +8,9 @@
 use std::net::{SocketAddr, TcpListener};
 use std::path::PathBuf;
 use std::sync::Arc;
-use std::time::Duration;
 
 use hoogoven_rom::json::read_model;
-use hoogoven_rom::serve::{ServeLimits, serve};
+use hoogoven_rom::serve::{ServeLimits, serve, timeout_from_secs};
 
 /// Arguments of `hoogoven serve`.
 #[derive(clap::Args)]
@@ -21,7 +20,9 @@ Endpoints:\n  POST /query   body {\"params\": {\"name\": value, ...}} -> outputs
 out-of-box flags (as `hoogoven query`)\n  GET /health   -> {\"status\": \"ok\", ...}\n  GET /model    -> \
 parameters with the training box, outputs, held-out errors, provenance\n\n\
 Binds loopback (127.0.0.1) unless --allow-remote is given. One request per connection; requests over \
---max-body bytes get 413, slow clients 408 after --timeout seconds, bad parameters 422 with the reason.",
+--max-body bytes get 413, a request not received whole within --timeout seconds 408, a connection over \
+--max-connections 503 with Retry-After, ambiguous requests (a JSON key twice, an unknown key, \
+conflicting Content-Length) 400, bad parameters 422 with the reason.",
     after_help = "Example:\n  hoogoven serve models/ebf.hgm --addr 127.0.0.1:8077 &\n  \
 curl -s -X POST localhost:8077/query -d '{\"params\": {\"raceway_rate\": 0.0015, \"ore_coke\": 3}}'"
 )]
@@ -37,11 +38,12 @@ pub struct ServeArgs {
     /// Largest request body [bytes].
     #[arg(long, default_value_t = 16 * 1024)]
     pub max_body: usize,
-    /// Read/write timeout per connection [s].
+    /// Deadline of a whole request, from connecting to its last byte [s]
+    /// (0.001 to 3600).
     #[arg(long, default_value_t = 5.0)]
     pub timeout: f64,
     /// Most connections handled at once.
-    #[arg(long, default_value_t = 32)]
+    #[arg(long, default_value_t = 256)]
     pub max_connections: usize,
     /// Stop after this many requests (for scripts and tests).
     #[arg(long)]
@@ -56,12 +58,17 @@ pub fn run(args: &ServeArgs) -> Result<(), String> {
             args.addr
         ));
     }
-    if !(args.timeout > 0.0 && args.timeout.is_finite()) {
-        return Err(format!(
-            "--timeout {}: must be a positive number of seconds",
-            args.timeout
-        ));
-    }
+    // NOTE: every limit is checked before anything is read or bound, so a
+    // bad one never follows a "serving" line.
+    let timeout = timeout_from_secs(args.timeout).map_err(|e| format!("--timeout {e}"))?;
+    let limits = ServeLimits {
+        max_body_bytes: args.max_body,
+        timeout,
+        max_connections: args.max_connections.max(1),
+        max_requests: args.max_requests,
+        ..ServeLimits::default()
+    };
+    limits.check()?;
     let model = read_model(&args.model)?;
     let listener = TcpListener::bind(args.addr)
         .map_err(|e| format!("--addr {}: cannot listen: {e}", args.addr))?;
@@ -70,12 +77,5 @@ pub fn run(args: &ServeArgs) -> Result<(), String> {
         "serving {} on http://{local} (POST /query, GET /health, GET /model)",
         args.model.display()
     );
-    let limits = ServeLimits {
-        max_body_bytes: args.max_body,
-        timeout: Duration::from_secs_f64(args.timeout),
-        max_connections: args.max_connections.max(1),
-        max_requests: args.max_requests,
-        ..ServeLimits::default()
-    };
     serve(Arc::new(model), listener, limits).map_err(|e| format!("server stopped: {e}"))
 }
