@@ -19,7 +19,7 @@
 #define HG_OUT_OF_BOX 1
 
 /*
- A required pointer was null.
+ A required pointer (model, array or string buffer) was NULL.
  */
 #define HG_ERR_NULL -1
 
@@ -60,6 +60,8 @@ extern "C" {
 /*
  Loads a model file. Returns NULL on failure, with the reason (naming the
  file and the byte offset) in `err` (`err_len` bytes, may be NULL).
+ On Unix the path is any bytes but NUL (as the system takes them, UTF-8
+ or not); elsewhere it must be UTF-8.
 
  # Safety
  `path` must be a NUL-terminated string; `err` NULL or `err_len` writable
@@ -102,7 +104,9 @@ size_t hg_model_n_params(const struct HgModel *model);
 size_t hg_model_n_values(const struct HgModel *model);
 
 /*
- Name of parameter `i` into `buf` (`len` bytes, NUL-terminated).
+ Name of parameter `i` into `buf` (`len` bytes, NUL-terminated):
+ `HG_OK`, `HG_ERR_NULL` (model or buf NULL), `HG_ERR_INDEX`, or
+ `HG_ERR_BUFFER` (truncated to fit).
 
  # Safety
  `model` NULL or a live model; `buf` `len` writable bytes.
@@ -119,7 +123,8 @@ int32_t hg_model_param_box(const struct HgModel *model, size_t i, double *min, d
 
 /*
  Name of value `i` of an answer into `buf`: `group/output` for a scalar,
- `group/output[k]` for entry k of a profile.
+ `group/output[k]` for entry k of a profile. Codes as
+ `hg_model_param_name`.
 
  # Safety
  `model` NULL or a live model; `buf` `len` writable bytes.
@@ -130,8 +135,10 @@ int32_t hg_model_value_name(const struct HgModel *model, size_t i, char *buf, si
  Answers a query: `params` (`n_params` values, the model's order and
  units) -> `values` and `errors` (held-out RMSE), each `n_values` long
  (at least `hg_model_n_values`), and, unless NULL, `out_of_box`
- (`n_params` long: distance outside the box per parameter in box widths).
- Returns `HG_OK`, `HG_OUT_OF_BOX` or a negative error code.
+ (`n_params` long: distance outside the box per parameter in box widths,
+ finite: `DBL_MAX` for a query so far out that the distance overflows).
+ Returns `HG_OK`, `HG_OUT_OF_BOX` or a negative error code; a wrong
+ `n_params` is `HG_ERR_PARAM_COUNT` before `params` is touched.
 
  # Safety
  `model` a live model; the arrays as long as stated.

@@ -25,7 +25,7 @@ pub const HG_OK: i32 = 0;
 /// Success, but the query was outside the training box (values are those
 /// at the nearest point of the box; see `out_of_box`).
 pub const HG_OUT_OF_BOX: i32 = 1;
-/// A required pointer was null.
+/// A required pointer (model, array or string buffer) was NULL.
 pub const HG_ERR_NULL: i32 = -1;
 /// The number of parameters given differs from the model's.
 pub const HG_ERR_PARAM_COUNT: i32 = -2;
@@ -44,10 +44,14 @@ pub struct HgModel {
 }
 
 /// Copies `msg` into the caller's buffer `buf` of `len` bytes, NUL-terminated
-/// and truncated to fit.
-fn write_c_string(msg: &str, buf: *mut c_char, len: usize) -> bool {
-    if buf.is_null() || len == 0 {
-        return false;
+/// and truncated to fit: [`HG_OK`], [`HG_ERR_NULL`] for a NULL `buf`,
+/// [`HG_ERR_BUFFER`] when `len` is 0 or `msg` was truncated.
+fn write_c_string(msg: &str, buf: *mut c_char, len: usize) -> i32 {
+    if buf.is_null() {
+        return HG_ERR_NULL;
+    }
+    if len == 0 {
+        return HG_ERR_BUFFER;
     }
     let bytes = msg.as_bytes();
     let n = bytes.len().min(len - 1);
@@ -57,7 +61,11 @@ fn write_c_string(msg: &str, buf: *mut c_char, len: usize) -> bool {
         core::ptr::copy_nonoverlapping(bytes.as_ptr(), buf.cast::<u8>(), n);
         *buf.add(n) = 0;
     }
-    n == bytes.len()
+    if n == bytes.len() {
+        HG_OK
+    } else {
+        HG_ERR_BUFFER
+    }
 }
 
 fn load(result: Result<Model, String>, err: *mut c_char, err_len: usize) -> *mut HgModel {
@@ -72,6 +80,8 @@ fn load(result: Result<Model, String>, err: *mut c_char, err_len: usize) -> *mut
 
 /// Loads a model file. Returns NULL on failure, with the reason (naming the
 /// file and the byte offset) in `err` (`err_len` bytes, may be NULL).
+/// On Unix the path is any bytes but NUL (as the system takes them, UTF-8
+/// or not); elsewhere it must be UTF-8.
 ///
 /// # Safety
 /// `path` must be a NUL-terminated string; `err` NULL or `err_len` writable
@@ -87,12 +97,34 @@ pub unsafe extern "C" fn hg_model_load_file(
         return core::ptr::null_mut();
     }
     // SAFETY: non-null and NUL-terminated per the contract.
-    let path = unsafe { CStr::from_ptr(path) }
-        .to_string_lossy()
-        .to_string();
-    let r = catch_unwind(|| crate::json::read_model(std::path::Path::new(&path)))
+    let path = unsafe { CStr::from_ptr(path) };
+    let Some(path) = path_of(path) else {
+        write_c_string(
+            "path is not UTF-8 (on this system a path must be)",
+            err,
+            err_len,
+        );
+        return core::ptr::null_mut();
+    };
+    let r = catch_unwind(|| crate::json::read_model(path))
         .unwrap_or_else(|_| Err("internal error while loading".to_string()));
     load(r, err, err_len)
+}
+
+/// The path a C string names: its bytes as they are on Unix (a file name
+/// need not be UTF-8 there; replacing bytes would name another file).
+#[cfg(unix)]
+fn path_of(c: &CStr) -> Option<&std::path::Path> {
+    use std::os::unix::ffi::OsStrExt;
+    Some(std::path::Path::new(std::ffi::OsStr::from_bytes(
+        c.to_bytes(),
+    )))
+}
+
+/// The path a C string names: UTF-8 only off Unix.
+#[cfg(not(unix))]
+fn path_of(c: &CStr) -> Option<&std::path::Path> {
+    c.to_str().ok().map(std::path::Path::new)
 }
 
 /// Loads a model from the bytes of a model file. Returns NULL on failure,
@@ -154,7 +186,9 @@ pub unsafe extern "C" fn hg_model_n_values(model: *const HgModel) -> usize {
     model_ref(model).map_or(0, |m| m.n_values())
 }
 
-/// Name of parameter `i` into `buf` (`len` bytes, NUL-terminated).
+/// Name of parameter `i` into `buf` (`len` bytes, NUL-terminated):
+/// `HG_OK`, `HG_ERR_NULL` (model or buf NULL), `HG_ERR_INDEX`, or
+/// `HG_ERR_BUFFER` (truncated to fit).
 ///
 /// # Safety
 /// `model` NULL or a live model; `buf` `len` writable bytes.
@@ -171,11 +205,7 @@ pub unsafe extern "C" fn hg_model_param_name(
     let Some(p) = m.params.get(i) else {
         return HG_ERR_INDEX;
     };
-    if write_c_string(&p.name, buf, len) {
-        HG_OK
-    } else {
-        HG_ERR_BUFFER
-    }
+    write_c_string(&p.name, buf, len)
 }
 
 /// Training box of parameter `i` [its units].
@@ -207,7 +237,8 @@ pub unsafe extern "C" fn hg_model_param_box(
 }
 
 /// Name of value `i` of an answer into `buf`: `group/output` for a scalar,
-/// `group/output[k]` for entry k of a profile.
+/// `group/output[k]` for entry k of a profile. Codes as
+/// `hg_model_param_name`.
 ///
 /// # Safety
 /// `model` NULL or a live model; `buf` `len` writable bytes.
@@ -232,11 +263,7 @@ pub unsafe extern "C" fn hg_model_value_name(
                     } else {
                         std::format!("{}/{}", g.name, o.name)
                     };
-                    return if write_c_string(&name, buf, len) {
-                        HG_OK
-                    } else {
-                        HG_ERR_BUFFER
-                    };
+                    return write_c_string(&name, buf, len);
                 }
             }
         }
@@ -248,8 +275,10 @@ pub unsafe extern "C" fn hg_model_value_name(
 /// Answers a query: `params` (`n_params` values, the model's order and
 /// units) -> `values` and `errors` (held-out RMSE), each `n_values` long
 /// (at least `hg_model_n_values`), and, unless NULL, `out_of_box`
-/// (`n_params` long: distance outside the box per parameter in box widths).
-/// Returns `HG_OK`, `HG_OUT_OF_BOX` or a negative error code.
+/// (`n_params` long: distance outside the box per parameter in box widths,
+/// finite: `DBL_MAX` for a query so far out that the distance overflows).
+/// Returns `HG_OK`, `HG_OUT_OF_BOX` or a negative error code; a wrong
+/// `n_params` is `HG_ERR_PARAM_COUNT` before `params` is touched.
 ///
 /// # Safety
 /// `model` a live model; the arrays as long as stated.
@@ -269,10 +298,17 @@ pub unsafe extern "C" fn hg_model_query(
     if params.is_null() || values.is_null() || errors.is_null() {
         return HG_ERR_NULL;
     }
+    // NOTE: the count is checked before a slice is made of `params`: a
+    // slice longer than the caller's array (or than isize::MAX bytes) is
+    // undefined behaviour even unread.
+    if n_params != m.params.len() {
+        return HG_ERR_PARAM_COUNT;
+    }
     if n_values < m.n_values() {
         return HG_ERR_BUFFER;
     }
-    // SAFETY: non-null, lengths per the contract.
+    // SAFETY: non-null, and `n_params` values per the contract (the count
+    // the model takes, checked above).
     let params = unsafe { core::slice::from_raw_parts(params, n_params) };
     let result = catch_unwind(AssertUnwindSafe(|| {
         let mut a = Box::new(Answer::EMPTY);
