@@ -162,18 +162,18 @@ pub fn route(model: &Model, method: &str, path: &str, body: &[u8]) -> Response {
         ("POST", "/query") => {
             let value = match parse_json_strict(body) {
                 Ok(v) => v,
-                Err(e) => return error(400, format!("body is not JSON: {e}")),
+                Err(e) => return error(400, format!("cannot read the body as JSON: {e}")),
             };
-            if let Some(obj) = value.as_object().filter(|o| o.contains_key("params")) {
-                if let Some(k) = obj.keys().find(|k| k.as_str() != "params") {
-                    return error(
-                        400,
-                        format!(
-                            "unknown key {k:?} in the request; the body is \
-                             {{\"params\": {{\"name\": number, ...}}}}"
-                        ),
-                    );
-                }
+            if let Some(obj) = value.as_object().filter(|o| o.contains_key("params"))
+                && let Some(k) = obj.keys().find(|k| k.as_str() != "params")
+            {
+                return error(
+                    400,
+                    format!(
+                        "unknown key {k:?} in the request; the body is \
+                         {{\"params\": {{\"name\": number, ...}}}}"
+                    ),
+                );
             }
             let params = match params_from_json(model, &value) {
                 Ok(p) => p,
