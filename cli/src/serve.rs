@@ -50,14 +50,19 @@ pub struct ServeArgs {
     pub max_requests: Option<usize>,
 }
 
-pub fn run(args: &ServeArgs) -> Result<(), String> {
-    if !args.addr.ip().is_loopback() && !args.allow_remote {
+/// Loopback unless `--allow-remote`: the server has no authentication.
+fn check_addr(addr: SocketAddr, allow_remote: bool) -> Result<(), String> {
+    if !addr.ip().is_loopback() && !allow_remote {
         return Err(format!(
-            "--addr {}: not a loopback address; the server has no authentication, so pass \
-             --allow-remote to expose it beyond this machine",
-            args.addr
+            "--addr {addr}: not a loopback address; the server has no authentication, so pass \
+             --allow-remote to expose it beyond this machine"
         ));
     }
+    Ok(())
+}
+
+pub fn run(args: &ServeArgs) -> Result<(), String> {
+    check_addr(args.addr, args.allow_remote)?;
     // NOTE: every limit is checked before anything is read or bound, so a
     // bad one never follows a "serving" line.
     let timeout = timeout_from_secs(args.timeout).map_err(|e| format!("--timeout {e}"))?;
@@ -78,4 +83,22 @@ pub fn run(args: &ServeArgs) -> Result<(), String> {
         args.model.display()
     );
     serve(Arc::new(model), listener, limits).map_err(|e| format!("server stopped: {e}"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::check_addr;
+
+    /// The server binds beyond this machine only when told to.
+    #[test]
+    fn non_loopback_addresses_need_allow_remote() {
+        for ok in ["127.0.0.1:8077", "[::1]:8077", "127.0.0.2:0"] {
+            assert_eq!(check_addr(ok.parse().unwrap(), false), Ok(()), "{ok}");
+        }
+        for remote in ["0.0.0.0:8077", "[::]:8077", "192.0.2.7:8077"] {
+            let e = check_addr(remote.parse().unwrap(), false).unwrap_err();
+            assert!(e.contains("--allow-remote"), "{e}");
+            assert_eq!(check_addr(remote.parse().unwrap(), true), Ok(()));
+        }
+    }
 }
