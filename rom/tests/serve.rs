@@ -457,3 +457,105 @@ fn a_huge_parameter_is_out_of_the_box_by_a_finite_distance() {
         assert_eq!(a.out_of_box[1], 0.0);
     }
 }
+
+/// A small deterministic generator (xorshift64*), so the garbage below is
+/// the same on every run.
+struct Garbage(u64);
+
+impl Garbage {
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        self.0.wrapping_mul(0x2545_f491_4f6c_dd1d)
+    }
+    fn below(&mut self, n: usize) -> usize {
+        (self.next() % n as u64) as usize
+    }
+    /// `good` with a few bytes replaced, deleted or repeated.
+    fn mutate(&mut self, good: &[u8]) -> Vec<u8> {
+        const PIECES: [&[u8]; 10] = [
+            b"\"",
+            b"{",
+            b"}",
+            b"1e308",
+            b"-0",
+            b"null",
+            b"\xff",
+            b",",
+            b"\"params\"",
+            b"\r\n",
+        ];
+        let mut out = good.to_vec();
+        for _ in 0..1 + self.below(4) {
+            let at = self.below(out.len() + 1);
+            match self.below(3) {
+                0 if at < out.len() => {
+                    out.remove(at);
+                }
+                1 => {
+                    let piece = PIECES[self.below(PIECES.len())];
+                    out.splice(at..at, piece.iter().copied());
+                }
+                _ => {
+                    let b = (self.next() & 0xff) as u8;
+                    out.insert(at, b);
+                }
+            }
+        }
+        out
+    }
+}
+
+/// Bad input never panics: 3000 mutated query bodies through the pure
+/// route() answer 200, 400 or 422, each refusal with an error text; 150
+/// mutated raw requests over the wire are answered or closed, and the
+/// server answers a good request after them.
+#[test]
+fn garbage_requests_never_panic_and_the_server_keeps_answering() {
+    let model = example_model();
+    let mut g = Garbage(0x9e37_79b9_7f4a_7c15);
+    let good = br#"{"params": {"raceway_rate": 0.0015, "ore_coke": 3.0}}"#;
+    for _ in 0..3000 {
+        let body = g.mutate(good);
+        let r = route(&model, "POST", "/query", &body);
+        assert!(
+            [200, 400, 422].contains(&r.status),
+            "{} for {:?}",
+            r.status,
+            String::from_utf8_lossy(&body)
+        );
+        if r.status != 200 {
+            assert!(r.body["error"].as_str().is_some_and(|e| !e.is_empty()));
+        }
+    }
+
+    let limits = ServeLimits {
+        timeout: Duration::from_millis(300),
+        max_requests: Some(151),
+        ..ServeLimits::default()
+    };
+    let (addr, server) = start(&model, limits);
+    let raw = format!(
+        "POST /query HTTP/1.1\r\nHost: x\r\nContent-Length: {}\r\n\r\n{}",
+        good.len(),
+        String::from_utf8_lossy(good)
+    );
+    for _ in 0..150 {
+        let bytes = g.mutate(raw.as_bytes());
+        let mut s = TcpStream::connect(addr).unwrap();
+        s.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
+        let _ = s.write_all(&bytes);
+        let mut out = Vec::new();
+        let _ = s.read_to_end(&mut out);
+        let text = String::from_utf8_lossy(&out);
+        assert!(
+            out.is_empty() || text.starts_with("HTTP/1.1 "),
+            "{text:?} for {:?}",
+            String::from_utf8_lossy(&bytes)
+        );
+    }
+    let (st, _) = post(addr, std::str::from_utf8(good).unwrap());
+    assert_eq!(st, 200);
+    server.join().unwrap();
+}
