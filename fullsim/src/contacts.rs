@@ -190,6 +190,10 @@ pub struct ContactSet {
     pub wall_roll: Vec<Vec3>,
     /// [`flag`]s of each wall slot.
     pub wall_active: Vec<u8>,
+    /// Normal force the last force pass applied through each wall slot
+    /// [N] (elastic and damping; 0 where the slot did not touch, or its
+    /// contact was merged into another of the same wall).
+    pub wall_normal: Vec<f64>,
     /// Whether rolling springs are kept (EPSD on).
     pub with_roll: bool,
     /// Whether constant-torque rolling limits are gathered.
@@ -474,6 +478,8 @@ impl ContactSet {
         self.wall_predictor.resize(n, 0.0);
         self.wall_active.clear();
         self.wall_active.resize(n, 0);
+        self.wall_normal.clear();
+        self.wall_normal.resize(n, 0.0);
         self.wall_roll.clear();
         if self.with_roll {
             self.wall_roll.resize(n, Vec3::zeros());

@@ -324,6 +324,9 @@ struct Slots<'a> {
     predictor: &'a mut [f64],
     active: &'a mut [u8],
     roll: &'a mut [Vec3],
+    /// Normal force the last pass applied per slot [N] (wall slots only;
+    /// empty for pairs).
+    normal: &'a mut [f64],
 }
 
 impl<'a> Slots<'a> {
@@ -335,18 +338,23 @@ impl<'a> Slots<'a> {
         let (r1, r2) = self
             .roll
             .split_at_mut(if self.roll.is_empty() { 0 } else { n });
+        let (n1, n2) = self
+            .normal
+            .split_at_mut(if self.normal.is_empty() { 0 } else { n });
         (
             Slots {
                 spring: s1,
                 predictor: p1,
                 active: a1,
                 roll: r1,
+                normal: n1,
             },
             Slots {
                 spring: s2,
                 predictor: p2,
                 active: a2,
                 roll: r2,
+                normal: n2,
             },
         )
     }
@@ -362,6 +370,11 @@ impl<'a> Slots<'a> {
                 &mut []
             } else {
                 &mut self.roll[a..b]
+            },
+            normal: if self.normal.is_empty() {
+                &mut []
+            } else {
+                &mut self.normal[a..b]
             },
         }
     }
@@ -432,6 +445,7 @@ fn pass<R: Rolling>(inp: &ForceInputs, contacts: &mut ContactSet, rolling: &R) {
         wall_predictor,
         wall_roll,
         wall_active,
+        wall_normal,
         with_roll,
         scatter,
         near,
@@ -461,6 +475,7 @@ fn pass<R: Rolling>(inp: &ForceInputs, contacts: &mut ContactSet, rolling: &R) {
             predictor: &mut predictor[..],
             active: &mut active[..],
             roll: if *with_roll { &mut roll[..] } else { &mut [] },
+            normal: &mut [],
         };
         let walls = Slots {
             spring: &mut wall_spring[..],
@@ -471,6 +486,7 @@ fn pass<R: Rolling>(inp: &ForceInputs, contacts: &mut ContactSet, rolling: &R) {
             } else {
                 &mut []
             },
+            normal: &mut wall_normal[..],
         };
         slabs(&ctx, 0, nslab, colour, pairs, walls);
     }
@@ -864,6 +880,7 @@ fn clear_wall_slot(ws: &mut Slots, ks: usize) {
         ws.active[ks] = 0;
         ws.spring[ks] = Vec3::zeros();
         ws.predictor[ks] = 0.0;
+        ws.normal[ks] = 0.0;
         if !ws.roll.is_empty() {
             ws.roll[ks] = Vec3::zeros();
         }
@@ -967,6 +984,7 @@ fn wall_contacts<R: Rolling>(ctx: &PassCtx<R>, a: usize, w0: usize, ws: &mut Slo
         ws.spring[ks] = h.spring;
         ws.predictor[ks] = h.predictor;
         ws.active[ks] = flag::TOUCH | if out.sliding { flag::SLIDING } else { 0 };
+        ws.normal[ks] = out.normal_force;
         let mut tq = (n * arm).cross(&out.force);
         if !ws.roll.is_empty() {
             tq += rolling.torque(

@@ -395,6 +395,71 @@ max = [0.12, 0.12, 0.6]
     );
 }
 
+/// Issue 24, item 3: the wall force observers report is the force every
+/// wall contact applied. A frictionless sphere resting in the edge between
+/// the floor and a side face of one box wall, gravity along the bisector
+/// (g / sqrt 2 into each face), presses on both faces with m g / sqrt 2:
+/// its compressive force is sqrt 2 m g (to 1e-6). Keeping only the deepest
+/// contact per wall reported one face, m g / sqrt 2.
+#[test]
+fn a_sphere_in_a_box_edge_reports_both_faces() {
+    let d: f64 = 0.01;
+    let r = 0.5 * d;
+    let s = G / 2f64.sqrt();
+    let text = format!(
+        r#"
+gravity = [{gx}, 0, {gz}]
+[scene]
+name = "edge"
+[run]
+steps = 1
+impact_speed = 0.2
+threads = 1
+[contact]
+rolling = "none"
+{mat}
+[[templates]]
+name = "ball"
+material = "m"
+diameter = {d}
+[[walls]]
+name = "box"
+kind = "box"
+material = "m"
+min = [0, 0, 0]
+max = [0.05, 0.05, 0.05]
+open = ["+z"]
+[[insert]]
+template = "ball"
+method = "lattice"
+count = 1
+min = [0, 0, 0]
+max = [0.05, 0.05, 0.05]
+"#,
+        gx = -s,
+        gz = -s,
+        mat = material_block(1e7, 0.1, 0.0, 0.0)
+    );
+    let mut b = build(&text, "edge.toml");
+    b.sim.world.particles.pos[0] = Vec3::new(1.0001 * r, 0.025, 1.0001 * r);
+    b.sim.world.particles.vel[0] = Vec3::zeros();
+    let weight = b.sim.world.particles.mass[0] * G;
+    b.sim.run_steps(40_000).unwrap();
+    let reported: f64 = hoogoven_fullsim::effects::observe::sphere_compressive_forces(
+        &b.sim.world,
+        &b.sim.contacts,
+    )[0];
+    let expected = 2f64.sqrt() * weight;
+    eprintln!(
+        "sphere in a box edge: reported / (sqrt 2 m g) - 1 = {:+.3e}",
+        reported / expected - 1.0
+    );
+    assert!(
+        (reported / expected - 1.0).abs() < 1e-6,
+        "reported {reported} N against sqrt 2 m g = {expected} N (tolerance 1e-6)"
+    );
+}
+
 // ------------------------------------------------------- 1c. mesh features
 
 /// A sphere (d = 10 mm) launched at 45 deg (1 m/s down, 1 m/s along x)

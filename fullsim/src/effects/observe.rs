@@ -18,9 +18,10 @@
 //! Compressive force of a particle: the sum of the magnitudes of the normal
 //! contact forces on it (all its member spheres, pairs and walls), the
 //! quantity EDEM and the reference study colour force networks by. Pair
-//! normal forces are those of the last force pass (elastic + damping);
-//! wall normal forces are recomputed as the elastic Hertz force of the
-//! deepest contact of each wall (damping is negligible in a slow bed).
+//! normal forces are the elastic Hertz forces of the pairs touching in the
+//! last force pass (from the positions; at rest exactly what the contact
+//! carries); wall normal forces are those the walls applied in that pass,
+//! every contact (elastic and damping).
 
 use super::{Anomaly, Clock, Effect, Stage, StepContext};
 use crate::Vec3;
@@ -70,10 +71,11 @@ pub const FORCE_BIN_MIN: f64 = 1e-4;
 pub const FORCE_BINS_PER_DECADE: usize = 4;
 pub const FORCE_BINS: usize = 36;
 
-/// Compressive force of every owned sphere [N]: the sum of the elastic
-/// normal force magnitudes of its contacts touching in the last force pass
-/// (pairs, and the deepest contact per wall). A resting contact carries
-/// exactly its elastic force (the dashpot carries nothing at rest).
+/// Compressive force of every owned sphere [N]: the sum of the normal force
+/// magnitudes of its contacts touching in the last force pass: the elastic
+/// force of each pair (from the positions), and the force each wall contact
+/// applied. A resting contact carries exactly its elastic force (the dashpot
+/// carries nothing at rest).
 pub fn sphere_compressive_forces(world: &World, contacts: &ContactSet) -> Vec<f64> {
     let p = &world.particles;
     let owned = p.owned();
@@ -109,39 +111,42 @@ pub fn sphere_compressive_forces(world: &World, contacts: &ContactSet) -> Vec<f6
         }
     }
     if rows == p.len() {
-        let mut deepest = vec![(0.0, 0.0); world.walls.names.len()];
         for (i, fi) in f.iter_mut().enumerate() {
-            deepest_wall_forces(world, contacts, i, &mut deepest);
-            *fi += deepest.iter().map(|d| d.0).sum::<f64>();
+            each_wall_force(world, contacts, i, |_, fw, _| *fi += fw);
         }
     }
     f
 }
 
-/// Elastic normal force [N] and contact height [m] of sphere `i`'s deepest
-/// contact with each wall, into `out[wall]` ((0, 0) where none).
-fn deepest_wall_forces(world: &World, contacts: &ContactSet, i: usize, out: &mut [(f64, f64)]) {
+/// Calls `f(wall, force, height)` for every wall contact of owned sphere
+/// `i` in the last force pass: the normal force the wall applied through it
+/// [N] (elastic and damping, every contact: both faces of a box corner, each
+/// segment of a profile the pass kept apart) and the contact's height [m].
+fn each_wall_force(
+    world: &World,
+    contacts: &ContactSet,
+    i: usize,
+    mut f: impl FnMut(usize, f64, f64),
+) {
     let p = &world.particles;
-    out.iter_mut().for_each(|d| *d = (0.0, 0.0));
     for k in contacts.wall_range(i) {
-        let prim = contacts.wall_prim[k] as usize;
-        if let Some(pc) = world.walls.contact(prim, &p.pos[i], p.radius[i]) {
-            let w = world.walls.prims[prim].wall as usize;
-            let e = world
-                .materials
-                .pair(p.material[i], world.walls.prims[prim].material)
-                .hm
-                .e_star;
-            let fw = hertz_normal_force(e, p.radius[i], pc.contact.overlap);
-            if w < out.len() && fw > out[w].0 {
-                out[w] = (fw, pc.contact.point.z);
-            }
+        let fw = contacts.wall_normal.get(k).copied().unwrap_or(0.0);
+        if fw <= 0.0 {
+            continue;
         }
+        let prim = contacts.wall_prim[k] as usize;
+        let wall = world.walls.prims[prim].wall as usize;
+        // The pass's geometry: positions have not moved since it ran.
+        let z = world
+            .walls
+            .contact(prim, &p.pos[i], p.radius[i])
+            .map_or(p.pos[i].z, |pc| pc.contact.point.z);
+        f(wall, fw, z);
     }
 }
 
-/// Wall normal force of every owned sphere's deepest contact with each
-/// wall, binned by the contact height: `bins[wall][iz]` [N].
+/// Normal force the walls applied to the owned spheres, binned by wall and
+/// contact height: `bins[wall][iz]` [N].
 fn wall_forces_by_height(
     world: &World,
     contacts: &ContactSet,
@@ -156,15 +161,13 @@ fn wall_forces_by_height(
     if contacts.list.rows() != p.len() {
         return bins;
     }
-    let mut deepest: Vec<(f64, f64)> = vec![(0.0, 0.0); nwalls];
     for i in 0..owned {
-        deepest_wall_forces(world, contacts, i, &mut deepest);
-        for (w, &(fw, z)) in deepest.iter().enumerate() {
-            if fw > 0.0 && z >= z_min && z < z_max {
+        each_wall_force(world, contacts, i, |w, fw, z| {
+            if w < nwalls && z >= z_min && z < z_max {
                 let iz = (((z - z_min) / (z_max - z_min)) * nz as f64) as usize;
                 bins[w][iz.min(nz - 1)] += fw;
             }
-        }
+        });
     }
     bins
 }
