@@ -1056,7 +1056,50 @@ fn total_pressure_of_a_sudden_expansion_drops_by_borda_carnot() {
 fn a_gas_state_with_undefined_scalars_resumes_to_the_same_bits() {
     use hoogoven_fullsim::io::{load_checkpoint, save_checkpoint};
     use hoogoven_fullsim::scene::build_scene;
-    const COLUMN: &str = r#"
+    let build = || {
+        let spec = parse_scene(GAS_COLUMN, "column.toml").unwrap();
+        build_scene(spec, "column.toml", std::path::Path::new("."), Some(1)).unwrap()
+    };
+    let dir = std::env::temp_dir().join(format!("hoogoven-gas-nan-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let ckpt = dir.join("c.bin");
+    let mut a = build();
+    a.sim.run_steps(150).unwrap();
+    let gas = a
+        .sim
+        .effect_names()
+        .iter()
+        .position(|&e| e == "gas")
+        .unwrap();
+    let undefined = a.sim.effects()[gas].report()["observables"]
+        .as_object()
+        .unwrap()
+        .values()
+        .any(|v| v.is_null());
+    assert!(undefined, "the case needs an undefined scalar to test");
+    save_checkpoint(&ckpt, &a.sim, "nan").unwrap();
+    a.sim.run_steps(150).unwrap();
+    let mut b = build();
+    let restored = load_checkpoint(&ckpt, &mut b.sim, "nan");
+    let _ = std::fs::remove_dir_all(&dir);
+    restored.unwrap();
+    b.sim.run_steps(150).unwrap();
+    let bits = |s: &hoogoven_fullsim::sim::Simulation| -> Vec<u64> {
+        let p = &s.world.particles;
+        (0..p.owned())
+            .flat_map(|i| [p.pos[i].x, p.pos[i].y, p.pos[i].z, p.vel[i].z])
+            .map(f64::to_bits)
+            .collect()
+    };
+    assert_eq!(bits(&a.sim), bits(&b.sim));
+    assert_eq!(
+        a.sim.effects()[gas].report()["observables"],
+        b.sim.effects()[gas].report()["observables"]
+    );
+}
+
+/// Eight beads at the bottom of a 0.4 m gas column (inlet 0.5 m/s).
+const GAS_COLUMN: &str = r#"
 [scene]
 name = "gas-column"
 seed = 1
@@ -1100,44 +1143,55 @@ min = [-0.05, -1.0, -0.01]
 max = [0.05, 1.0, 0.01]
 velocity = 0.5
 "#;
-    let build = || {
-        let spec = parse_scene(COLUMN, "column.toml").unwrap();
-        build_scene(spec, "column.toml", std::path::Path::new("."), Some(1)).unwrap()
+
+/// Issue 24, item 4: averages that begin with the gas hold its start-up.
+/// In the column the pressure drop falls from ~4 Pa in the first samples
+/// to a steady ~0.015 Pa, and an average from 0 s reported ~1 Pa. The
+/// summary now warns, naming the field and both quarter means; averages
+/// from 0.05 s (after the start-up) are steady and draw no warning, and
+/// their mean is the steady value.
+#[test]
+fn gas_averages_that_hold_the_start_up_are_warned_about() {
+    use hoogoven_fullsim::io::summary::transient_warnings;
+    use hoogoven_fullsim::scene::build_scene;
+    let run = |average_from: f64| {
+        let text = GAS_COLUMN
+            .replace("every = 50", "every = 5")
+            .replace("steps = 300", "steps = 3000")
+            + &format!("[gas.observe]\naverage_from = {average_from}\n");
+        let spec = parse_scene(&text, "column.toml").unwrap();
+        let mut b = build_scene(spec, "column.toml", std::path::Path::new("."), Some(1)).unwrap();
+        b.sim.run_steps(3000).unwrap();
+        let gas = b
+            .sim
+            .effect_names()
+            .iter()
+            .position(|&e| e == "gas")
+            .unwrap();
+        let report = b.sim.effects()[gas].report();
+        let mut obs = serde_json::Map::new();
+        obs.insert("gas".into(), report.clone());
+        let mean = report["observables"]["pressure_drop_pa"].as_f64().unwrap();
+        let last = report["observables"]["pressure_drop_quarters_pa"][1]
+            .as_f64()
+            .unwrap();
+        (transient_warnings(&obs), mean, last)
     };
-    let dir = std::env::temp_dir().join(format!("hoogoven-gas-nan-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let ckpt = dir.join("c.bin");
-    let mut a = build();
-    a.sim.run_steps(150).unwrap();
-    let gas = a
-        .sim
-        .effect_names()
-        .iter()
-        .position(|&e| e == "gas")
-        .unwrap();
-    let undefined = a.sim.effects()[gas].report()["observables"]
-        .as_object()
-        .unwrap()
-        .values()
-        .any(|v| v.is_null());
-    assert!(undefined, "the case needs an undefined scalar to test");
-    save_checkpoint(&ckpt, &a.sim, "nan").unwrap();
-    a.sim.run_steps(150).unwrap();
-    let mut b = build();
-    let restored = load_checkpoint(&ckpt, &mut b.sim, "nan");
-    let _ = std::fs::remove_dir_all(&dir);
-    restored.unwrap();
-    b.sim.run_steps(150).unwrap();
-    let bits = |s: &hoogoven_fullsim::sim::Simulation| -> Vec<u64> {
-        let p = &s.world.particles;
-        (0..p.owned())
-            .flat_map(|i| [p.pos[i].x, p.pos[i].y, p.pos[i].z, p.vel[i].z])
-            .map(f64::to_bits)
-            .collect()
-    };
-    assert_eq!(bits(&a.sim), bits(&b.sim));
-    assert_eq!(
-        a.sim.effects()[gas].report()["observables"],
-        b.sim.effects()[gas].report()["observables"]
+    let (w, mean, last) = run(0.0);
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(
+        w[0].starts_with("gas.observe.average_from = 0 s"),
+        "{}",
+        w[0]
+    );
+    assert!(
+        mean > 10.0 * last,
+        "the start-up must dominate: {mean} vs {last} Pa"
+    );
+    let (w, mean, last) = run(0.05);
+    assert!(w.is_empty(), "{w:?}");
+    assert!(
+        (mean / last - 1.0).abs() < 0.01,
+        "steady: {mean} vs {last} Pa"
     );
 }

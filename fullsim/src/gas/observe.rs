@@ -105,6 +105,11 @@ pub struct GasObserver {
     /// Per material: sum of the porosity its spheres see, and their count.
     pub sum_eps_material: Vec<(f64, f64)>,
     pub last: GasScalars,
+    /// The pressure drop of every sample that defined it, in order [Pa], so
+    /// that the report can tell a window that holds a transient (the gas
+    /// start-up, a bed still settling) from a steady one.
+    #[serde(default)]
+    pub pressure_drops: Vec<f64>,
 }
 
 impl GasObserver {
@@ -298,6 +303,9 @@ impl GasObserver {
         let sc = self.scalars(sol);
         self.last = sc;
         self.add_scalars(&sc);
+        if sc.pressure_drop.is_finite() {
+            self.pressure_drops.push(sc.pressure_drop);
+        }
         let g = &sol.grid;
         self.samples += 1;
         for c in 0..g.cells() {
@@ -353,6 +361,20 @@ impl GasObserver {
     /// undefined one added nothing), and are read that way.
     fn defined_counts(&self) -> [u64; 5] {
         self.defined.unwrap_or([self.samples; 5])
+    }
+
+    /// Mean pressure drop of the first and of the last quarter of the
+    /// samples [Pa] (None below 8 samples).
+    pub fn pressure_drop_quarters(&self) -> Option<(f64, f64)> {
+        let n = self.pressure_drops.len();
+        if n < 8 {
+            return None;
+        }
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+        Some((
+            mean(&self.pressure_drops[..n / 4]),
+            mean(&self.pressure_drops[n - n / 4..]),
+        ))
     }
 
     /// Averaged scalars (NaN where no sample defined one).
@@ -489,6 +511,7 @@ impl GasObserver {
             "centre_radius_m": self.centre_radius(g),
             "centre_share": if have { num(sc.centre_share) } else { Value::Null },
             "pressure_drop_pa": if have { num(sc.pressure_drop) } else { Value::Null },
+            "pressure_drop_quarters_pa": self.pressure_drop_quarters().map(|(a, b)| [num(a), num(b)]),
             "total_pressure_drop_pa": if have { num(sc.total_pressure_drop) } else { Value::Null },
             "bed_mean_gas_speed_m_per_s": if have { num(sc.bed_gas_speed) } else { Value::Null },
             "bed_mean_superficial_speed_m_per_s": if have { num(sc.bed_superficial_speed) } else { Value::Null },

@@ -162,7 +162,11 @@ impl Summary {
             },
             max_overlap_ratio: stats.max_overlap_ratio,
             anomalies: sim.anomalies.clone(),
-            warnings: filling_warnings(&observables),
+            warnings: [
+                filling_warnings(&observables),
+                transient_warnings(&observables),
+            ]
+            .concat(),
             mass_balance: w.mass_balance.clone(),
             observables,
             extra: Map::new(),
@@ -311,6 +315,37 @@ pub fn filling_warnings(observables: &Map<String, Value>) -> Vec<String> {
         }
     }
     out
+}
+
+/// Relative change of the pressure drop between the first and the last
+/// quarter of the gas samples above which the averages are said to hold a
+/// transient.
+pub const TRANSIENT_CHANGE: f64 = 0.1;
+
+/// Gas averages whose window holds a transient: the pressure drop of the
+/// first quarter of the samples differs from the last quarter's by more
+/// than [`TRANSIENT_CHANGE`] of the latter (the gas start-up when the
+/// averages begin with the gas, or a bed still settling). One line naming
+/// the field and both values.
+pub fn transient_warnings(observables: &Map<String, Value>) -> Vec<String> {
+    let Some(gas) = observables.get("gas") else {
+        return Vec::new();
+    };
+    let r = gas.get("observables").unwrap_or(gas);
+    let q = &r["pressure_drop_quarters_pa"];
+    let (Some(first), Some(last)) = (q[0].as_f64(), q[1].as_f64()) else {
+        return Vec::new();
+    };
+    if (first - last).abs() <= TRANSIENT_CHANGE * last.abs() {
+        return Vec::new();
+    }
+    let from = r["average_from_s"].as_f64().unwrap_or(0.0);
+    vec![format!(
+        "gas.observe.average_from = {from} s: the pressure drop averaged {first:.4e} Pa over the \
+         first quarter of the samples and {last:.4e} Pa over the last, so the gas averages \
+         (pressure_drop_pa and the others) include a transient such as the gas start-up; \
+         start them later, when the two agree"
+    )]
 }
 
 /// Seconds per timed part, in the timers' order.
