@@ -1,4 +1,4 @@
-//! Observables as an effect: the burden-flow figures of DESIGN.md,
+//! Observables as an effect: the burden-flow figures of the reference study,
 //! sampled during the run and time-averaged over a window.
 //!
 //! Owns: a grid over (radial coordinate, z) on which particle velocities
