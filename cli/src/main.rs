@@ -10,6 +10,7 @@ mod fit;
 mod query;
 mod render;
 mod run;
+mod run_folder;
 mod serve;
 mod study;
 mod sweep;
