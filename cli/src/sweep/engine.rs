@@ -24,6 +24,10 @@ use hoogoven_fullsim::rng::Pcg32;
 use hoogoven_fullsim::run::{RunOptions, run_scene};
 use hoogoven_fullsim::scene::overrides::{apply_overrides, get_value};
 use hoogoven_fullsim::scene::{build_scene, parse_scene, scene_hash};
+use run_folder::RunFolder;
+
+#[path = "../run_folder.rs"]
+mod run_folder;
 use serde::Deserialize;
 use serde_json::{Value as Json, json};
 use std::collections::BTreeMap;
@@ -1146,10 +1150,31 @@ fn copy_prelude(from: &Path, to: &Path) -> Result<(), String> {
     write_atomic(&dst, &bytes).map_err(|e| e.to_string())
 }
 
+/// How one attempt at a run failed: its own checkpoint did not resume (the
+/// run then starts over), or anything else.
+enum Failure {
+    Resume(String),
+    Other(String),
+}
+
+impl From<String> for Failure {
+    fn from(e: String) -> Self {
+        Failure::Other(e)
+    }
+}
+
 /// Runs one run to its end in its folder (single-threaded), resuming from
 /// its checkpoint when an earlier attempt left one with the same scene.
 /// With a warm start the run continues from its seed's prelude (run first
 /// if needed).
+///
+/// NOTE: a run that starts over (its scene changed, it left no checkpoint,
+/// or its checkpoint does not resume) never writes into a folder holding
+/// an earlier attempt's files: by the run-folder rule of `hoogoven run`
+/// ([`RunFolder`]) it is written beside it, in `runs/.run-NNNN.new-PID`,
+/// and replaces the folder as a whole once its `done.json` is written. A
+/// failed or killed rerun leaves the earlier attempt as it was (and is
+/// retried by the next sweep).
 pub fn run_one(
     plan: &Plan,
     out: &Path,
@@ -1157,25 +1182,12 @@ pub fn run_one(
     on_start: &mut dyn FnMut(bool),
 ) -> Result<f64, String> {
     let dir = run_dir(out, &run.id);
-    std::fs::create_dir_all(&dir).map_err(|e| ioe(&dir, "create the run folder", e))?;
     let text = plan.scene_text(run)?;
-    let scene_path = dir.join("scene.toml");
-    let same_scene = std::fs::read_to_string(&scene_path).is_ok_and(|t| t == text);
-    let mut resume = same_scene && dir.join("checkpoint.bin").is_file();
-    if !same_scene {
-        write_atomic(&scene_path, text.as_bytes()).map_err(|e| e.to_string())?;
-    }
+    let same_scene = std::fs::read_to_string(dir.join("scene.toml")).is_ok_and(|t| t == text);
     // Resumed from this run's own earlier attempt (not from the prelude).
-    let resumed = resume;
+    let resumed = same_scene && dir.join("checkpoint.bin").is_file();
     let warm = match plan.spec.sweep.warm_start {
-        Some(_) => {
-            let (hash, _, _) = run_prelude(plan, out, run.seed)?;
-            if !resume {
-                copy_prelude(&prelude_dir(out, run.seed), &dir)?;
-                resume = true;
-            }
-            Some(hash)
-        }
+        Some(_) => Some(run_prelude(plan, out, run.seed)?.0),
         None => None,
     };
     let params: BTreeMap<String, f64> = plan
@@ -1185,57 +1197,76 @@ pub fn run_one(
         .zip(&run.params)
         .map(|(p, &x)| (p.name.clone(), x))
         .collect();
-    write_json(
-        &dir.join("params.json"),
-        &json!({ "id": run.id, "seed": run.seed, "role": run.role, "point": run.point,
-                 "params": params, "plan_hash": plan.hash() }),
-    )?;
+    let params = json!({ "id": run.id, "seed": run.seed, "role": run.role, "point": run.point,
+                         "params": params, "plan_hash": plan.hash() });
     on_start(resumed);
     let t0 = Instant::now();
-    let name = scene_path.display().to_string();
+    // The scene is named by its final place, wherever the attempt writes.
+    let name = dir.join("scene.toml").display().to_string();
     let base = plan
         .base_path
         .parent()
         .map(Path::to_path_buf)
         .unwrap_or_default();
-    let build = || -> Result<_, String> {
-        let spec = parse_scene(&text, &name).map_err(|e| e.to_string())?;
-        build_scene(spec, &name, &base, Some(1)).map_err(|e| e.to_string())
-    };
     let info = SceneInfo {
         name: run.id.clone(),
         file: name.clone(),
         hash: scene_hash(&text),
         seed: run.seed,
     };
-    let mut quiet = |_: &hoogoven_fullsim::run::Progress| {};
-    let mut opts = RunOptions {
-        out: dir.clone(),
-        resume,
-        also_accept: warm.clone(),
+    // One attempt in `into`: from the run's own checkpoint (`own`), else
+    // from the start (with a warm start, from the prelude's checkpoint).
+    let attempt_in = |into: &Path, own: bool| -> Result<f64, Failure> {
+        std::fs::create_dir_all(into).map_err(|e| ioe(into, "create the run folder", e))?;
+        if !own {
+            write_atomic(&into.join("scene.toml"), text.as_bytes()).map_err(|e| e.to_string())?;
+            if warm.is_some() {
+                copy_prelude(&prelude_dir(out, run.seed), into)?;
+            }
+        }
+        write_json(&into.join("params.json"), &params)?;
+        let spec = parse_scene(&text, &name).map_err(|e| e.to_string())?;
+        let built = build_scene(spec, &name, &base, Some(1)).map_err(|e| e.to_string())?;
+        let opts = RunOptions {
+            out: into.to_path_buf(),
+            resume: own || warm.is_some(),
+            also_accept: warm.clone(),
+        };
+        let report = run_scene(built, &info, &opts, &mut |_| {}).map_err(|e| match e {
+            hoogoven_fullsim::run::RunError::Resume(m) if own => Failure::Resume(m),
+            e => Failure::Other(e.to_string()),
+        })?;
+        let wall = t0.elapsed().as_secs_f64();
+        write_json(
+            &into.join("done.json"),
+            &json!({ "id": run.id, "scene_hash": info.hash, "wall_time_s": wall,
+                     "resumed": resumed, "steps": report.summary.steps,
+                     "warm_start_from": warm }),
+        )?;
+        Ok(wall)
     };
-    let result = match run_scene(build()?, &info, &opts, &mut quiet) {
-        Err(hoogoven_fullsim::run::RunError::Resume(_)) if resume => {
+    let attempt = |folder: RunFolder, own: bool| -> Result<f64, Failure> {
+        let wall = attempt_in(folder.prepare()?, own).map_err(|f| match f {
+            Failure::Other(e) => Failure::Other(folder.failed(e)),
+            f => f,
+        })?;
+        folder.commit()?;
+        Ok(wall)
+    };
+    let afresh = || attempt(RunFolder::choose(&dir, false, true)?, false);
+    let wall = if resumed {
+        match attempt(RunFolder::InPlace(dir.clone()), true) {
             // The checkpoint does not fit (another version, torn folder):
             // start over, from the prelude with a warm start.
-            if warm.is_some() {
-                copy_prelude(&prelude_dir(out, run.seed), &dir)?;
-            } else {
-                opts.resume = false;
-            }
-            run_scene(build()?, &info, &opts, &mut quiet)
+            Err(Failure::Resume(_)) => afresh(),
+            r => r,
         }
-        r => r,
+    } else {
+        afresh()
     };
-    let report = result.map_err(|e| e.to_string())?;
-    let wall = t0.elapsed().as_secs_f64();
-    write_json(
-        &dir.join("done.json"),
-        &json!({ "id": run.id, "scene_hash": info.hash, "wall_time_s": wall,
-                 "resumed": resumed, "steps": report.summary.steps,
-                 "warm_start_from": warm }),
-    )?;
-    Ok(wall)
+    wall.map_err(|f| match f {
+        Failure::Resume(e) | Failure::Other(e) => e,
+    })
 }
 
 /// Calls `f(k)` for every `k < n` on `jobs` threads (at least one, at most

@@ -1,0 +1,258 @@
+//! What `hoogoven sweep` refuses and how it reruns (issue 24, items 8 and
+//! 10), on a base scene of a dozen beads that runs in well under a second:
+//!
+//! - a plan whose parameters set the same field, or whose box leaves the
+//!   scene's valid ranges, is refused before any file is written;
+//! - `sweep collect` refuses a run whose recorded scene is not what the
+//!   plan and its parameters give (a hand-edited `sweep.json` or
+//!   `params.json`), and writes no dataset;
+//! - a run that starts over replaces its folder as a whole;
+//! - a scene whose particles would not fit in memory is refused by
+//!   `check`, `run` and `sweep` before anything is allocated.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// Twelve beads settling in an open box: 200 steps, a checkpoint every 100.
+const BEADS: &str = r#"
+[scene]
+name = "beads"
+seed = 3
+
+[run]
+steps = 200
+impact_speed = 1.0
+
+[[materials]]
+name = "glass"
+density = 2500
+shear_modulus = 1e7
+poisson = 0.25
+
+[[interactions]]
+between = ["*", "*"]
+restitution = 0.3
+static_friction = 0.5
+rolling_friction = 0.05
+
+[[templates]]
+name = "bead"
+material = "glass"
+diameter = 0.02
+
+[[walls]]
+name = "bin"
+kind = "box"
+material = "glass"
+min = [0.0, 0.0, 0.0]
+max = [0.06, 0.06, 0.2]
+open = ["+z"]
+
+[[insert]]
+template = "bead"
+method = "lattice"
+count = 12
+min = [0.001, 0.001, 0.001]
+max = [0.059, 0.059, 0.1]
+
+[output]
+series_every = 0.01
+particles_every = 0.0
+checkpoint_every = 100
+pictures = false
+"#;
+
+/// A plan over `beads.toml` with `samples` Latin-hypercube points and the
+/// given `[[parameters]]` tables; its one output is the step count.
+fn plan(samples: usize, parameters: &str) -> String {
+    format!(
+        r#"
+[sweep]
+name = "beads"
+base_scene = "beads.toml"
+method = "lhs"
+seed = 2
+samples = {samples}
+
+{parameters}
+
+[[outputs]]
+name = "steps"
+group = "run"
+kind = "scalar"
+pointer = "/steps"
+"#
+    )
+}
+
+/// The bead density swept over 2000-3000 kg/m^3.
+const DENSITY: &str = r#"
+[[parameters]]
+name = "density"
+path = "materials[name=glass].density"
+min = 2000.0
+max = 3000.0
+"#;
+
+/// A fresh folder for one test, holding `beads.toml` and `plan.toml`.
+fn scratch(name: &str, plan_text: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("sweep_refusals")
+        .join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("beads.toml"), BEADS).unwrap();
+    std::fs::write(dir.join("plan.toml"), plan_text).unwrap();
+    dir
+}
+
+/// What a finished `hoogoven` invocation left.
+struct Outcome {
+    ok: bool,
+    stderr: String,
+}
+
+/// Runs `hoogoven ARGS` in `dir`, killed (and the test failed) after
+/// `limit`; stderr goes to a file outside `dir`, so a refusal can be
+/// checked to leave `dir` as it was.
+fn hoogoven(dir: &Path, args: &[&str], limit: Duration) -> Outcome {
+    let log = dir.with_extension(format!(
+        "{}.stderr",
+        args.join("_").replace(['/', '.'], "_")
+    ));
+    let mut child = Command::new(env!("CARGO_BIN_EXE_hoogoven"))
+        .args(args)
+        .current_dir(dir)
+        .stdout(Stdio::null())
+        .stderr(std::fs::File::create(&log).unwrap())
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        if t0.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("hoogoven {args:?} still running after {limit:?}");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    Outcome {
+        ok: status.success(),
+        stderr: std::fs::read_to_string(&log).unwrap(),
+    }
+}
+
+const LIMIT: Duration = Duration::from_secs(60);
+
+/// Every file under `dir`, by path relative to it, with its bytes.
+fn snapshot(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
+    fn walk(root: &Path, dir: &Path, out: &mut BTreeMap<PathBuf, Vec<u8>>) {
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                walk(root, &p, out);
+            } else {
+                let rel = p.strip_prefix(root).unwrap().to_path_buf();
+                out.insert(rel, std::fs::read(&p).unwrap());
+            }
+        }
+    }
+    let mut out = BTreeMap::new();
+    walk(dir, dir, &mut out);
+    out
+}
+
+/// Runs `hoogoven ARGS` in `dir`, expects a refusal naming every one of
+/// `needles`, and checks that `dir` is byte for byte as it was.
+fn refused(dir: &Path, args: &[&str], needles: &[&str]) -> String {
+    let before = snapshot(dir);
+    let o = hoogoven(dir, args, LIMIT);
+    assert!(!o.ok, "hoogoven {args:?} was accepted: {}", o.stderr);
+    for n in needles {
+        assert!(o.stderr.contains(n), "lacks {n:?}: {}", o.stderr);
+    }
+    assert!(!o.stderr.contains("panicked"), "{}", o.stderr);
+    assert!(
+        snapshot(dir) == before,
+        "the refusal changed {}",
+        dir.display()
+    );
+    o.stderr
+}
+
+/// Runs the sweep of `dir/plan.toml` into `dir/sweep`, expecting success.
+fn sweep(dir: &Path) {
+    let o = hoogoven(dir, &["sweep", "plan.toml", "--out", "sweep"], LIMIT);
+    assert!(o.ok, "{}", o.stderr);
+}
+
+fn read_json(path: &Path) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap()
+}
+
+fn write_json(path: &Path, v: &serde_json::Value) {
+    std::fs::write(path, serde_json::to_vec_pretty(v).unwrap()).unwrap();
+}
+
+/// Names of the entries of `dir`, sorted.
+fn names(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+/// A run whose scene changed, or whose checkpoint does not resume, used to
+/// be rerun into its folder, over the earlier attempt's files: a stale
+/// file stayed beside the new run. Now the rerun replaces the folder whole.
+#[test]
+fn a_rerun_of_a_sweep_run_replaces_its_folder_as_a_whole() {
+    let dir = scratch("rerun", &plan(1, DENSITY));
+    sweep(&dir);
+    let run = dir.join("sweep/runs/run-0000");
+    let scene = std::fs::read_to_string(run.join("scene.toml")).unwrap();
+    // What the run computed (its wall times differ from rerun to rerun).
+    let computed = |run: &Path| {
+        let s = read_json(&run.join("summary.json"));
+        (
+            s["steps"].clone(),
+            s["energy"].clone(),
+            s["max_overlap_ratio"].clone(),
+        )
+    };
+    let first = computed(&run);
+
+    // The scene changed since the attempt (edited by hand, another version).
+    std::fs::remove_file(run.join("done.json")).unwrap();
+    std::fs::write(run.join("scene.toml"), format!("{scene}# edited\n")).unwrap();
+    std::fs::write(run.join("stale.txt"), "of the earlier attempt").unwrap();
+    sweep(&dir);
+    assert!(run.join("done.json").is_file());
+    assert!(!run.join("stale.txt").exists(), "{:?}", names(&run));
+    assert_eq!(
+        std::fs::read_to_string(run.join("scene.toml")).unwrap(),
+        scene
+    );
+    assert_eq!(computed(&run), first);
+
+    // The checkpoint of the same scene does not resume (torn, another format).
+    std::fs::remove_file(run.join("done.json")).unwrap();
+    std::fs::write(run.join("checkpoint.bin"), b"not a checkpoint").unwrap();
+    std::fs::write(run.join("stale.txt"), "of the earlier attempt").unwrap();
+    sweep(&dir);
+    assert!(run.join("done.json").is_file());
+    assert!(!run.join("stale.txt").exists(), "{:?}", names(&run));
+    assert_eq!(computed(&run), first);
+    assert_eq!(
+        names(&dir.join("sweep/runs")),
+        ["run-0000"],
+        "no attempt is left beside the run"
+    );
+}
