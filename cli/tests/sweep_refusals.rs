@@ -256,3 +256,66 @@ fn a_rerun_of_a_sweep_run_replaces_its_folder_as_a_whole() {
         "no attempt is left beside the run"
     );
 }
+
+/// Item 8: two parameters on one field used to run with the second's value
+/// while `params.json` and the dataset recorded both. Now the plan is
+/// refused, naming both parameters and the path, before any file exists;
+/// so is the same field written another way, and a parameter on the seed.
+#[test]
+fn two_parameters_on_one_field_are_refused_naming_both() {
+    let twice = |path_b: &str| {
+        plan(
+            2,
+            &format!(
+                r#"{DENSITY}
+[[parameters]]
+name = "heavier"
+path = "{path_b}"
+min = 4000.0
+max = 5000.0
+"#
+            ),
+        )
+    };
+    let dir = scratch("same-path", &twice("materials[name=glass].density"));
+    let args = ["sweep", "plan.toml", "--out", "sweep"];
+    let e = refused(
+        &dir,
+        &args,
+        &[
+            "plan.toml",
+            "parameters[1].path",
+            "density",
+            "heavier",
+            "materials[name=glass].density",
+        ],
+    );
+    assert!(!dir.join("sweep").exists(), "{e}");
+
+    std::fs::write(dir.join("plan.toml"), twice("materials.0.density")).unwrap();
+    refused(
+        &dir,
+        &args,
+        &[
+            "parameters[1].path = materials.0.density",
+            "parameters[0] (density)",
+            "parameters[1] (heavier)",
+            "materials[name=glass].density",
+        ],
+    );
+
+    let seed = DENSITY
+        .replace("materials[name=glass].density", "scene.seed")
+        .replace("2000.0", "1.0")
+        .replace("3000.0", "9.0");
+    std::fs::write(dir.join("plan.toml"), plan(2, &seed)).unwrap();
+    refused(&dir, &args, &["parameters[0].path = scene.seed", "density"]);
+
+    // One parameter with two paths to one field is no conflict.
+    let both = DENSITY.replace(
+        "path = \"materials[name=glass].density\"",
+        "path = [\"materials[name=glass].density\", \"materials.0.density\"]",
+    );
+    std::fs::write(dir.join("plan.toml"), plan(1, &both)).unwrap();
+    sweep(&dir);
+}

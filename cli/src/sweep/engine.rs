@@ -362,6 +362,9 @@ impl Plan {
             }
             integer.push(is_int.unwrap_or(false));
         }
+        if let Some(e) = shared_field(file, &base_text, &base_name, &spec.parameters) {
+            return Err(e);
+        }
         if spec
             .parameters
             .iter()
@@ -1016,6 +1019,78 @@ pub fn run_dir(out: &Path, id: &str) -> PathBuf {
 /// True when the run has its done marker.
 pub fn is_done(out: &Path, id: &str) -> bool {
     run_dir(out, id).join("done.json").is_file()
+}
+
+/// Refuses two parameters that set the same field of the base scene, in
+/// any spelling (`sinks.0.rate`, `sinks[0].rate`, `sinks[name=a].rate`),
+/// and a parameter on `scene.seed`, which every run sets to its own seed:
+/// the later override would win in the scene while `params.json` and the
+/// dataset record both values. `None` when every field has one owner.
+///
+/// NOTE: the paths are resolved the way they are applied: two paths share
+/// a field when, applied in turn with two marker values, the first reads
+/// back the second's value.
+fn shared_field(
+    file: &Path,
+    base_text: &str,
+    base_name: &str,
+    parameters: &[ParameterSpec],
+) -> Option<String> {
+    let (first, second) = (1_000_001.0, 1_000_002.0);
+    let overwritten = |p: &str, q: &str, q_value: toml::Value| {
+        let ov = [
+            (p.to_string(), toml::Value::Float(first)),
+            (q.to_string(), q_value),
+        ];
+        let Ok(text) = apply_overrides(base_text, base_name, &ov) else {
+            return false;
+        };
+        match get_value(&text, base_name, p) {
+            Ok(toml::Value::Float(x)) => x == second,
+            Ok(toml::Value::Integer(i)) => i as f64 == second,
+            _ => false,
+        }
+    };
+    for (i, a) in parameters.iter().enumerate() {
+        for p in a.path.paths() {
+            if overwritten(&p, "scene.seed", toml::Value::Integer(second as i64)) {
+                return Some(perr(
+                    file,
+                    &format!("parameters[{i}].path"),
+                    &p,
+                    &format!(
+                        "a field other than scene.seed: every run sets it to its own seed \
+                         (sweep.scene_seed, seeds_per_point), so no run would have {}'s value",
+                        a.name
+                    ),
+                ));
+            }
+            for (j, b) in parameters.iter().enumerate().skip(i + 1) {
+                for q in b.path.paths() {
+                    if overwritten(&p, &q, toml::Value::Float(second)) {
+                        let same = if p == q {
+                            String::new()
+                        } else {
+                            format!(" (written {q})")
+                        };
+                        return Some(perr(
+                            file,
+                            &format!("parameters[{j}].path"),
+                            &q,
+                            &format!(
+                                "a field no other parameter sets: parameters[{i}] ({}) and \
+                                 parameters[{j}] ({}) both set {p}{same}; every run would hold \
+                                 only {}'s value there while params.json and the dataset \
+                                 record both",
+                                a.name, b.name, b.name
+                            ),
+                        ));
+                    }
+                }
+            }
+        }
+    }
+    None
 }
 
 /// The field whose time a swept `path` acts from, when it acts only from
