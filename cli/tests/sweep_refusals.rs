@@ -319,3 +319,54 @@ max = 5000.0
     std::fs::write(dir.join("plan.toml"), plan(1, &both)).unwrap();
     sweep(&dir);
 }
+
+/// Item 8: a box reaching outside the scene's valid ranges used to be found
+/// only by the runs sampled there (and only the first run was built before
+/// the sweep began). Now the scene is built at each parameter's bounds and
+/// the plan refused before any file, naming the parameter, its bound and
+/// what the scene accepts.
+#[test]
+fn a_box_outside_the_scene_valid_range_is_refused_before_any_run() {
+    let poisson = r#"
+[[parameters]]
+name = "poisson"
+path = "materials[name=glass].poisson"
+min = 0.2
+max = 0.7
+"#;
+    let dir = scratch("box", &plan(4, poisson));
+    let e = refused(
+        &dir,
+        &["sweep", "plan.toml", "--out", "sweep"],
+        &[
+            "plan.toml",
+            "parameters[0].max = 0.7",
+            "poisson = 0.7",
+            "materials[0].poisson",
+            "(-1, 0.5]",
+        ],
+    );
+    assert!(!dir.join("sweep").exists(), "{e}");
+
+    // The lower bound, of an integer field: no bead fits a count below 1 ...
+    let count = r#"
+[[parameters]]
+name = "beads"
+path = "insert.0.count"
+min = -3.0
+max = 12.0
+"#;
+    std::fs::write(dir.join("plan.toml"), plan(4, count)).unwrap();
+    refused(
+        &dir,
+        &["sweep", "plan.toml", "--out", "sweep"],
+        &["parameters[0].min = -3", "beads = -3", "insert.0.count"],
+    );
+    // ... and a box inside the valid ranges runs.
+    std::fs::write(
+        dir.join("plan.toml"),
+        plan(1, &poisson.replace("0.7", "0.5")),
+    )
+    .unwrap();
+    sweep(&dir);
+}

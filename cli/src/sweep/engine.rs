@@ -512,6 +512,7 @@ impl Plan {
         // Fixed overrides and the first run's scene must make a valid scene
         // (built once here, so a bad plan fails before any run starts).
         let first = plan.runs()?;
+        plan.check_box(&first[0])?;
         let text = plan.scene_text(&first[0])?;
         let name = format!("{} ({})", plan.base_path.display(), first[0].id);
         let spec = parse_scene(&text, &name).map_err(|e| e.to_string())?;
@@ -525,6 +526,47 @@ impl Plan {
             plan.check_warm_start(t, &text, built.sim.settings.dt)?;
         }
         Ok(plan)
+    }
+
+    /// Checks the box against the scene's valid ranges before any run: the
+    /// scene is built with each parameter at its min and at its max (the
+    /// others at the centre of the box), and a refusal names the parameter,
+    /// its bound and what the scene validation accepts.
+    fn check_box(&self, run: &RunPlan) -> Result<(), String> {
+        let dim = self.spec.parameters.len();
+        let base = self
+            .base_path
+            .parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_default();
+        for (k, p) in self.spec.parameters.iter().enumerate() {
+            for (bound, u, value) in [("min", 0.0, p.min), ("max", 1.0, p.max)] {
+                let mut unit = vec![0.5; dim];
+                unit[k] = u;
+                let at = RunPlan {
+                    params: self.to_params(&unit),
+                    ..run.clone()
+                };
+                let refusal = |e: String| {
+                    perr(
+                        &self.file,
+                        &format!("parameters[{k}].{bound}"),
+                        value,
+                        &format!(
+                            "a value the scene accepts: with {} = {value} (at {}; the \
+                             other parameters at the box centre) the scene is refused: {e}",
+                            p.name,
+                            p.path.paths().join(", ")
+                        ),
+                    )
+                };
+                let text = self.scene_text(&at).map_err(refusal)?;
+                let name = format!("{} ({} at its {bound})", self.base_path.display(), p.name);
+                let spec = parse_scene(&text, &name).map_err(|e| refusal(e.to_string()))?;
+                build_scene(spec, &name, &base, Some(1)).map_err(|e| refusal(e.to_string()))?;
+            }
+        }
+        Ok(())
     }
 
     /// Checks that a warm start at `t` is sound for this plan (that only gas
