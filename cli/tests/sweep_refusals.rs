@@ -370,3 +370,72 @@ max = 12.0
     .unwrap();
     sweep(&dir);
 }
+
+/// Item 8: `sweep collect` took each run's parameters from `sweep.json` as
+/// they stood, so a hand edit there (or in `params.json`) went into the
+/// dataset beside values the run computed with others. Now each run is
+/// checked against what the plan gives, and a run that differs stops the
+/// collect, naming the run and what differs, with no dataset written.
+#[test]
+fn collect_refuses_a_run_whose_recorded_parameters_were_edited() {
+    let dir = scratch("collect", &plan(2, DENSITY));
+    sweep(&dir);
+    let o = hoogoven(
+        &dir,
+        &["sweep", "collect", "sweep", "--out", "data.json"],
+        LIMIT,
+    );
+    assert!(o.ok, "{}", o.stderr);
+    let collect = ["sweep", "collect", "sweep", "--out", "edited.json"];
+
+    // sweep.json: run-0001's density moved by hand.
+    let manifest = dir.join("sweep/sweep.json");
+    let original = read_json(&manifest);
+    let ran = original["runs"][1]["params"][0].as_f64().unwrap();
+    let mut edited = original.clone();
+    edited["runs"][1]["params"][0] = serde_json::json!(ran + 100.0);
+    write_json(&manifest, &edited);
+    let e = refused(
+        &dir,
+        &collect,
+        &[
+            "run-0001",
+            "sweep.json",
+            "density",
+            &format!("{}", ran + 100.0),
+        ],
+    );
+    assert!(
+        e.contains(&format!("{ran}")),
+        "names the value the run had: {e}"
+    );
+    write_json(&manifest, &original);
+
+    // params.json of run-0000 edited.
+    let params = dir.join("sweep/runs/run-0000/params.json");
+    let original = read_json(&params);
+    let mut edited = original.clone();
+    edited["params"]["density"] = serde_json::json!(1234.5);
+    write_json(&params, &edited);
+    refused(
+        &dir,
+        &collect,
+        &["run-0000", "params.json", "density", "1234.5"],
+    );
+    write_json(&params, &original);
+
+    // The plan text in sweep.json edited: the scene the runs ran is no
+    // longer the one the plan gives (same parameters, another fixed field).
+    let mut edited = read_json(&manifest);
+    let text = edited["plan_text"].as_str().unwrap().to_string();
+    edited["plan_text"] = serde_json::json!(format!("{text}\n[fixed]\n\"run.steps\" = 150\n"));
+    write_json(&manifest, &edited);
+    refused(&dir, &collect, &["run-0000", "done.json", "scene_hash"]);
+    let mut back = read_json(&manifest);
+    back["plan_text"] = serde_json::json!(text);
+    write_json(&manifest, &back);
+
+    // Untouched again: collected.
+    let o = hoogoven(&dir, &collect, LIMIT);
+    assert!(o.ok, "{}", o.stderr);
+}

@@ -528,6 +528,61 @@ impl Plan {
         Ok(plan)
     }
 
+    /// The plan a sweep folder records (`sweep.json`'s plan text and base
+    /// scene), to recompute its runs without validating it again. The base
+    /// scene is `base_scene_text`, or, in folders written before it was
+    /// kept, the base scene file, if its hash is still the recorded one.
+    fn recorded(
+        mpath: &Path,
+        m: &Json,
+        file: &Path,
+        text: &str,
+        spec: &PlanFile,
+    ) -> Result<Plan, String> {
+        let base_path = PathBuf::from(m["base_scene"].as_str().unwrap_or(""));
+        let base_text = match m["base_scene_text"].as_str() {
+            Some(t) => t.to_string(),
+            None => {
+                let t = std::fs::read_to_string(&base_path).map_err(|e| {
+                    format!(
+                        "{}: base_scene = {}: cannot be read to check the runs against ({e})",
+                        mpath.display(),
+                        base_path.display()
+                    )
+                })?;
+                if json!(scene_hash(&t)) != m["base_scene_hash"] {
+                    return Err(format!(
+                        "{}: base_scene_hash = {}: {} now has hash {}; the runs cannot be \
+                         checked against the scene they ran",
+                        mpath.display(),
+                        m["base_scene_hash"],
+                        base_path.display(),
+                        scene_hash(&t)
+                    ));
+                }
+                t
+            }
+        };
+        let name = base_path.display().to_string();
+        let integer = spec
+            .parameters
+            .iter()
+            .map(|p| {
+                p.path.paths().first().is_some_and(|q| {
+                    matches!(get_value(&base_text, &name, q), Ok(toml::Value::Integer(_)))
+                })
+            })
+            .collect();
+        Ok(Plan {
+            file: file.to_path_buf(),
+            text: text.to_string(),
+            spec: spec.clone(),
+            base_path,
+            base_text,
+            integer,
+        })
+    }
+
     /// Checks the box against the scene's valid ranges before any run: the
     /// scene is built with each parameter at its min and at its max (the
     /// others at the centre of the box), and a refusal names the parameter,
@@ -995,6 +1050,7 @@ pub fn manifest(plan: &Plan, runs: &[RunPlan]) -> Json {
         "runs_hash": runs_hash(plan, runs),
         "base_scene": plan.base_path.display().to_string(),
         "base_scene_hash": plan.base_hash(),
+        "base_scene_text": plan.base_text,
         "hoogoven_version": env!("CARGO_PKG_VERSION"),
         "parameters": plan.spec.parameters.iter().map(|p| p.name.clone()).collect::<Vec<_>>(),
         "runs": runs.iter().map(|r| json!({
@@ -1559,6 +1615,133 @@ fn extract(summary: &Json, o: &OutputSpec, len: usize) -> Option<Json> {
     }
 }
 
+/// A number as it reads back from JSON (how `sweep.json` and `params.json`
+/// hold it), so a value the plan gives compares with a recorded one.
+fn as_recorded(x: f64) -> Json {
+    serde_json::to_string(&x)
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok())
+        .unwrap_or(Json::Null)
+}
+
+/// Checks that a finished run is what the plan and its parameters give, so
+/// no hand-edited `sweep.json` or `params.json` reaches a dataset: its
+/// entry in `sweep.json` (seed, role, parameters) and its `params.json`
+/// equal the plan's run, and the scene hash recorded at run time
+/// (`done.json`, `summary.json`) is the hash of the scene the plan gives
+/// with those parameters. The error names the run and what differs.
+fn verify_run(
+    plan: &Plan,
+    planned: &BTreeMap<String, RunPlan>,
+    mpath: &Path,
+    entry: &Json,
+    dir: &Path,
+    summary: &Json,
+    done: &Json,
+) -> Result<(), String> {
+    let id = entry["id"].as_str().unwrap_or("");
+    let refuse = |what: String| {
+        Err(format!(
+            "{id}: {what}; the run's values cannot go into a dataset (rerun it: remove {} \
+             and sweep again)",
+            dir.join("done.json").display()
+        ))
+    };
+    let Some(run) = planned.get(id) else {
+        return refuse(format!(
+            "{}: runs has {id}, which the plan does not make",
+            mpath.display()
+        ));
+    };
+    let names = plan.spec.parameters.iter().map(|p| p.name.as_str());
+    for (key, want) in [
+        ("seed", json!(run.seed)),
+        ("role", json!(run.role)),
+        ("point", json!(run.point)),
+    ] {
+        if entry[key] != want {
+            return refuse(format!(
+                "{}: {id}'s {key} = {}: the plan gives {want}",
+                mpath.display(),
+                entry[key]
+            ));
+        }
+    }
+    let recorded = entry["params"].as_array().cloned().unwrap_or_default();
+    if recorded.len() != run.params.len() {
+        return refuse(format!(
+            "{}: {id}'s params hold {} values: the plan has {} parameters",
+            mpath.display(),
+            recorded.len(),
+            run.params.len()
+        ));
+    }
+    let params_path = dir.join("params.json");
+    let params_file = read_json(&params_path)?;
+    for ((name, &x), got) in names.zip(&run.params).zip(&recorded) {
+        let want = as_recorded(x);
+        if *got != want {
+            return refuse(format!(
+                "{}: {id}'s {name} = {got}: the plan gives {want}, which the run ran with",
+                mpath.display()
+            ));
+        }
+        let in_file = &params_file["params"][name];
+        if *in_file != want {
+            return refuse(format!(
+                "{}: params.{name} = {in_file}: the plan and sweep.json give {want}",
+                params_path.display()
+            ));
+        }
+    }
+    if params_file["seed"] != json!(run.seed) {
+        return refuse(format!(
+            "{}: seed = {}: the plan and sweep.json give {}",
+            params_path.display(),
+            params_file["seed"],
+            run.seed
+        ));
+    }
+    let text = plan.scene_text(run)?;
+    let want = json!(scene_hash(&text));
+    if done["scene_hash"] != want {
+        // Say which swept field the scene that ran held otherwise.
+        let ran = std::fs::read_to_string(dir.join("scene.toml")).unwrap_or_default();
+        let name = dir.join("scene.toml").display().to_string();
+        let field = plan
+            .spec
+            .parameters
+            .iter()
+            .zip(&run.params)
+            .flat_map(|(p, &x)| p.path.paths().into_iter().map(move |q| (p, q, x)))
+            .find_map(|(p, q, x)| {
+                let held = get_value(&ran, &name, &q).ok()?;
+                let held_x = held.as_float().or(held.as_integer().map(|i| i as f64))?;
+                (held_x != x).then(|| {
+                    format!(
+                        " (its scene.toml holds {q} = {held} where the plan gives {} = {x})",
+                        p.name
+                    )
+                })
+            })
+            .unwrap_or_default();
+        return refuse(format!(
+            "{}: scene_hash = {}: the plan with this run's parameters gives a scene of hash \
+             {want}{field}",
+            dir.join("done.json").display(),
+            done["scene_hash"]
+        ));
+    }
+    if summary["scene_hash"] != want {
+        return refuse(format!(
+            "{}: scene_hash = {}: the plan with this run's parameters gives {want}",
+            dir.join("summary.json").display(),
+            summary["scene_hash"]
+        ));
+    }
+    Ok(())
+}
+
 /// Reads every finished run of the sweep in `out` (with `samples_only`,
 /// not the scatter runs) and returns the dataset (`hoogoven-dataset/1`) and
 /// warnings (runs unfinished, observables missing).
@@ -1578,6 +1761,12 @@ pub fn collect(out: &Path, samples_only: bool) -> Result<(Json, Vec<String>), St
         .ok_or_else(|| format!("{}: plan_text missing", mpath.display()))?;
     let spec: PlanFile = toml::from_str(plan_text)
         .map_err(|e| format!("{}: plan_text: {}", mpath.display(), e.message()))?;
+    let recorded = Plan::recorded(&mpath, &m, &plan_file, plan_text, &spec)?;
+    let planned: BTreeMap<String, RunPlan> = recorded
+        .runs()?
+        .into_iter()
+        .map(|r| (r.id.clone(), r))
+        .collect();
     let mut warnings = Vec::new();
     let runs = m["runs"].as_array().cloned().unwrap_or_default();
     let mut summaries = Vec::new();
@@ -1593,6 +1782,7 @@ pub fn collect(out: &Path, samples_only: bool) -> Result<(Json, Vec<String>), St
         let dir = run_dir(out, &id);
         let s = read_json(&dir.join("summary.json"))?;
         let done = read_json(&dir.join("done.json"))?;
+        verify_run(&recorded, &planned, &mpath, r, &dir, &s, &done)?;
         summaries.push((r.clone(), s, done));
     }
     // Profile coordinates: given, or read from the first finished run.
