@@ -71,6 +71,11 @@ enum Command {
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
+        /// Refuse the scene when its particles would need more memory than
+        /// this (e.g. 512MiB, 64GiB; default: the machine's physical memory,
+        /// else 16GiB).
+        #[arg(long, value_name = "SIZE", value_parser = parse_memory_size)]
+        max_memory: Option<u64>,
     },
     /// Validate a scene and print its derived figures (Rayleigh time, step,
     /// steps per impact, particles, memory, effects).
@@ -80,6 +85,11 @@ enum Command {
         /// Print the figures as JSON.
         #[arg(long)]
         json: bool,
+        /// Refuse the scene when its particles would need more memory than
+        /// this (e.g. 512MiB, 64GiB; default: the machine's physical memory,
+        /// else 16GiB).
+        #[arg(long, value_name = "SIZE", value_parser = parse_memory_size)]
+        max_memory: Option<u64>,
     },
     /// Draw PNG pictures of a run's saved frames (slices coloured by layer
     /// tag, material, speed, velocity or any column) into OUT/pictures.
@@ -130,6 +140,7 @@ fn main() -> ExitCode {
             until,
             threads,
             quiet,
+            max_memory,
         } => run::run(
             scene.as_deref(),
             &out,
@@ -140,9 +151,14 @@ fn main() -> ExitCode {
                 until,
                 threads,
                 quiet,
+                max_memory,
             },
         ),
-        Command::Check { scene, json } => check::run(&scene, json),
+        Command::Check {
+            scene,
+            json,
+            max_memory,
+        } => check::run(&scene, json, max_memory),
         Command::Render(args) => render::run(&args),
         Command::Bench {
             scene,
@@ -169,6 +185,37 @@ fn main() -> ExitCode {
             eprintln!("error: {e}");
             ExitCode::FAILURE
         }
+    }
+}
+
+/// Parses `--max-memory`: a size with a binary (KiB, MiB, GiB, TiB) or
+/// decimal (kB, MB, GB, TB) unit, or bare bytes; K, M, G, T are binary.
+pub fn parse_memory_size(s: &str) -> Result<u64, String> {
+    let t = s.trim();
+    let split = t
+        .find(|c: char| !(c.is_ascii_digit() || c == '.'))
+        .unwrap_or(t.len());
+    let (number, unit) = (&t[..split], t[split..].trim());
+    let scale: f64 = match unit.to_ascii_lowercase().as_str() {
+        "" | "b" => 1.0,
+        "k" | "kib" => 1024.0,
+        "m" | "mib" => 1024f64.powi(2),
+        "g" | "gib" => 1024f64.powi(3),
+        "t" | "tib" => 1024f64.powi(4),
+        "kb" => 1e3,
+        "mb" => 1e6,
+        "gb" => 1e9,
+        "tb" => 1e12,
+        _ => f64::NAN,
+    };
+    let bytes = number.parse::<f64>().map_or(f64::NAN, |x| x * scale);
+    if bytes.is_finite() && bytes >= 1.0 && bytes < u64::MAX as f64 {
+        Ok(bytes as u64)
+    } else {
+        Err(format!(
+            "{s:?}: a memory size above 0 such as 512MiB, 64GiB or 1.5TiB (units B, KiB, MiB, \
+             GiB, TiB or kB, MB, GB, TB; a bare number is bytes)"
+        ))
     }
 }
 

@@ -10,7 +10,9 @@
 use crate::run_folder::RunFolder;
 use hoogoven_fullsim::io::{SceneInfo, append_summary_warnings};
 use hoogoven_fullsim::run::{Progress, RunOptions, run_scene};
-use hoogoven_fullsim::scene::{SceneError, build_scene, parse_scene, scene_hash, threads_refusal};
+use hoogoven_fullsim::scene::{
+    SceneError, build_scene_within, parse_scene, scene_hash, threads_refusal,
+};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -30,6 +32,8 @@ pub struct RunFlags {
     pub until: Option<f64>,
     pub threads: Option<usize>,
     pub quiet: bool,
+    /// `--max-memory` [bytes].
+    pub max_memory: Option<u64>,
 }
 
 pub fn run(scene: Option<&Path>, out: &Path, flags: &RunFlags) -> Result<(), String> {
@@ -40,6 +44,7 @@ pub fn run(scene: Option<&Path>, out: &Path, flags: &RunFlags) -> Result<(), Str
         until,
         threads,
         quiet,
+        max_memory,
     } = flags;
     if let Some(n) = threads
         && let Some(expected) = threads_refusal(n)
@@ -83,15 +88,17 @@ pub fn run(scene: Option<&Path>, out: &Path, flags: &RunFlags) -> Result<(), Str
         hash: scene_hash(&text),
         seed: spec.scene.seed,
     };
-    let built = build_scene(spec, &name, &base, threads).map_err(|e| match (e, until) {
-        // The end time came from the command line, not from the file.
-        (
-            SceneError::Invalid {
-                field, expected, ..
-            },
-            Some(t),
-        ) if field == "run.end_time" => format!("--until {t:e}: {expected}"),
-        (e, _) => e.to_string(),
+    let built = build_scene_within(spec, &name, &base, threads, max_memory).map_err(|e| {
+        match (e, until) {
+            // The end time came from the command line, not from the file.
+            (
+                SceneError::Invalid {
+                    field, expected, ..
+                },
+                Some(t),
+            ) if field == "run.end_time" => format!("--until {t:e}: {expected}"),
+            (e, _) => e.to_string(),
+        }
     })?;
     for w in &built.derived.warnings {
         eprintln!("warning: {w}");

@@ -39,6 +39,11 @@ pub struct SweepArgs {
     /// Array tasks of the Slurm script (default: one per run, at most 1000).
     #[arg(long)]
     pub slurm_tasks: Option<usize>,
+    /// Refuse a scene of the sweep whose particles would need more memory
+    /// than this, per run (e.g. 512MiB, 64GiB; default: the machine's
+    /// physical memory, else 16GiB).
+    #[arg(long, value_name = "SIZE", value_parser = crate::parse_memory_size)]
+    pub max_memory: Option<u64>,
 }
 
 #[derive(clap::Subcommand)]
@@ -83,7 +88,7 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
             "hoogoven sweep PLAN --out DIR (or hoogoven sweep collect DIR --out FILE)".into(),
         );
     };
-    let plan = Plan::load(plan_path)?;
+    let plan = Plan::load_within(plan_path, args.max_memory)?;
     let runs = plan.runs()?;
     if let Some(script) = &args.slurm {
         let tasks = args.slurm_tasks.unwrap_or(runs.len().min(1000));

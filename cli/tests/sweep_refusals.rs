@@ -439,3 +439,73 @@ fn collect_refuses_a_run_whose_recorded_parameters_were_edited() {
     let o = hoogoven(&dir, &collect, LIMIT);
     assert!(o.ok, "{}", o.stderr);
 }
+
+/// Item 10: `check` inserted a billion particles before estimating their
+/// memory (an out-of-memory kill after 13 s). Now `check`, `run` and
+/// `sweep` refuse before allocating, with the figure and the limit, and
+/// `--max-memory` sets the limit.
+#[test]
+fn a_scene_beyond_the_memory_limit_is_refused_by_check_run_and_sweep() {
+    let dir = scratch("memory", &plan(1, DENSITY));
+    let billion = BEADS.replace("count = 12", "count = 1000000000");
+    std::fs::write(dir.join("billion.toml"), billion).unwrap();
+    let needles = [
+        "billion.toml",
+        "insert[0].count = 1000000000",
+        "1000000000 spheres",
+        "above the memory limit of",
+        "--max-memory",
+    ];
+    refused(&dir, &["check", "billion.toml"], &needles);
+    let e = refused(
+        &dir,
+        &["run", "billion.toml", "--out", "out", "--quiet"],
+        &needles,
+    );
+    assert!(!dir.join("out").exists(), "{e}");
+
+    // --max-memory sets the limit, both ways, on check, run and sweep.
+    let low = ["limit of 1.0 KiB (--max-memory)", "insert[0].count = 12"];
+    refused(&dir, &["check", "beads.toml", "--max-memory", "1KiB"], &low);
+    refused(
+        &dir,
+        &["run", "beads.toml", "--out", "out", "--max-memory", "1KiB"],
+        &low,
+    );
+    refused(
+        &dir,
+        &[
+            "sweep",
+            "plan.toml",
+            "--out",
+            "sweep",
+            "--max-memory",
+            "1KiB",
+        ],
+        &low,
+    );
+    refused(
+        &dir,
+        &["check", "beads.toml", "--max-memory", "12 parsecs"],
+        &["--max-memory", "12 parsecs", "GiB"],
+    );
+    let o = hoogoven(
+        &dir,
+        &["check", "beads.toml", "--max-memory", "1.5GiB"],
+        LIMIT,
+    );
+    assert!(o.ok, "{}", o.stderr);
+    let o = hoogoven(
+        &dir,
+        &[
+            "sweep",
+            "plan.toml",
+            "--out",
+            "sweep",
+            "--max-memory",
+            "1GiB",
+        ],
+        LIMIT,
+    );
+    assert!(o.ok, "{}", o.stderr);
+}

@@ -163,3 +163,128 @@ fn a_thread_count_beyond_the_cap_is_refused_in_the_scene_and_as_override() {
     )
     .unwrap();
 }
+
+// Issue 24, item 10: `check` used to insert a billion particles before it
+// estimated their memory, and ran out of it after 13 s. The estimate is now
+// made from the scene's counts (inserts, charged layers, clump members)
+// before anything is allocated per particle, and a scene above the limit
+// is refused naming the field, the figure and the limit.
+
+/// The beads scene with `from` replaced by `to`, built within `max_memory`.
+fn build_within(
+    from: &str,
+    to: &str,
+    max_memory: Option<u64>,
+) -> Result<hoogoven_fullsim::scene::BuiltScene, SceneError> {
+    assert!(BEADS.contains(from), "test scene lacks {from:?}");
+    let text = BEADS.replacen(from, to, 1);
+    let spec = parse_scene(&text, "beads.toml").unwrap();
+    hoogoven_fullsim::scene::build_scene_within(
+        spec,
+        "beads.toml",
+        Path::new("."),
+        Some(1),
+        max_memory,
+    )
+}
+
+#[test]
+fn a_billion_inserted_particles_are_refused_before_they_are_allocated() {
+    let msg = refusal(
+        "count = 12",
+        "count = 1000000000",
+        Some(1),
+        "insert[0].count",
+    );
+    for needle in [
+        "insert[0].count = 1000000000",
+        "1000000000 spheres",
+        "above the memory limit of",
+        "--max-memory",
+    ] {
+        assert!(msg.contains(needle), "lacks {needle:?}: {msg}");
+    }
+    // A limit given is the one held to, both ways.
+    let e = build_within("count = 12", "count = 12", Some(1024))
+        .err()
+        .unwrap();
+    assert_eq!(e.field(), Some("insert[0].count"), "{e}");
+    assert!(
+        e.to_string().contains("limit of 1.0 KiB (--max-memory)"),
+        "{e}"
+    );
+    let d = build_within("count = 12", "count = 12", Some(1 << 30))
+        .unwrap()
+        .derived;
+    assert_eq!(d.memory_limit_bytes, 1 << 30);
+    assert!(d.memory_estimate_bytes >= d.memory_bytes as u64 && d.memory_estimate_bytes > 0);
+}
+
+/// Twelve beads plus a charged layer of `count` beads, `max_layers` times.
+fn charged(count: u64, max_layers: u64) -> String {
+    format!(
+        r#"count = 12
+min = [0.001, 0.001, 0.001]
+max = [0.059, 0.059, 0.1]
+
+[charging]
+stock_level = 0.15
+release_z = 0.16
+y = [0.0, 0.06]
+max_layers = {max_layers}
+
+[[charging.layers]]
+template = "bead"
+zones = [{{ r_min = 0.0, r_max = 0.03, count = {count} }}]
+"#
+    )
+}
+
+#[test]
+fn charged_layers_count_toward_the_memory_limit() {
+    let insert = "count = 12\nmin = [0.001, 0.001, 0.001]\nmax = [0.059, 0.059, 0.1]\n";
+    // A million layers of a thousand: a billion spheres over the run.
+    let e = build_within(insert, &charged(1000, 1_000_000), None)
+        .err()
+        .unwrap();
+    assert_eq!(e.field(), Some("charging.layers[0].zones[0].count"), "{e}");
+    assert!(
+        e.to_string().contains("1000 (charged 1000000 times)"),
+        "{e}"
+    );
+    assert!(e.to_string().contains("1000000012 spheres"), "{e}");
+    // Charging without end: one layer of a billion is refused as well.
+    let e = build_within(insert, &charged(1_000_000_000, 0), None)
+        .err()
+        .unwrap();
+    assert_eq!(e.field(), Some("charging.layers[0].zones[0].count"), "{e}");
+    // Ten layers of ten: 112 spheres estimated.
+    let few = build_within(insert, &charged(10, 10), None)
+        .unwrap()
+        .derived;
+    let none = build_within("seed = 3", "seed = 3", None).unwrap().derived;
+    assert_eq!(
+        few.memory_estimate_bytes * 12,
+        none.memory_estimate_bytes * 112,
+        "{} against {}",
+        few.memory_estimate_bytes,
+        none.memory_estimate_bytes
+    );
+}
+
+#[test]
+fn clump_members_count_toward_the_memory_limit() {
+    let spheres = build_within("seed = 3", "seed = 3", None).unwrap().derived;
+    // The same count of 8-sphere clumps: refused at 4 x the spheres' figure.
+    let limit = Some(4 * spheres.memory_estimate_bytes);
+    build_within("seed = 3", "seed = 3", limit).unwrap();
+    let e = build_within(
+        "diameter = 0.02",
+        "shape = \"cube8\"\ndiameter = 0.01\noverlap = 0.0",
+        limit,
+    )
+    .err()
+    .unwrap();
+    assert_eq!(e.field(), Some("insert[0].count"), "{e}");
+    assert!(e.to_string().contains("96 spheres"), "{e}");
+}

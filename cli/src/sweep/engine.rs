@@ -23,7 +23,7 @@ use hoogoven_fullsim::io::{SceneInfo, write_atomic};
 use hoogoven_fullsim::rng::Pcg32;
 use hoogoven_fullsim::run::{RunOptions, run_scene};
 use hoogoven_fullsim::scene::overrides::{apply_overrides, get_value};
-use hoogoven_fullsim::scene::{build_scene, parse_scene, scene_hash};
+use hoogoven_fullsim::scene::{build_scene_within, parse_scene, scene_hash};
 use run_folder::RunFolder;
 
 #[path = "../run_folder.rs"]
@@ -200,6 +200,9 @@ pub struct Plan {
     /// Per parameter: does the base scene hold an integer there (the
     /// sampled value is then rounded)?
     pub integer: Vec<bool>,
+    /// Memory limit of every scene the sweep builds [bytes] (`None`: the
+    /// default of `build_scene`, the machine's memory).
+    pub max_memory: Option<u64>,
 }
 
 /// What one run is.
@@ -223,14 +226,32 @@ fn perr(file: &Path, field: &str, value: impl std::fmt::Display, expected: &str)
 
 impl Plan {
     /// Reads and validates a plan and its base scene.
+    // NOTE: the binary loads with `--max-memory` (`load_within`); the
+    // accuracy test, which includes this file, loads with the default.
+    #[allow(dead_code)]
     pub fn load(file: &Path) -> Result<Plan, String> {
+        Plan::load_within(file, None)
+    }
+
+    /// [`Plan::load`] with every scene held to `max_memory` bytes.
+    pub fn load_within(file: &Path, max_memory: Option<u64>) -> Result<Plan, String> {
         let text = std::fs::read_to_string(file)
             .map_err(|e| format!("{}: cannot read the sweep plan: {e}", file.display()))?;
-        Plan::from_text(file, text)
+        Plan::from_text_within(file, text, max_memory)
     }
 
     /// Validates a plan given as text (`file` names it and anchors the base scene).
+    #[allow(dead_code)]
     pub fn from_text(file: &Path, text: String) -> Result<Plan, String> {
+        Plan::from_text_within(file, text, None)
+    }
+
+    /// [`Plan::from_text`] with every scene held to `max_memory` bytes.
+    pub fn from_text_within(
+        file: &Path,
+        text: String,
+        max_memory: Option<u64>,
+    ) -> Result<Plan, String> {
         let spec: PlanFile = toml::from_str(&text).map_err(|e| {
             let span = e
                 .span()
@@ -508,6 +529,7 @@ impl Plan {
             base_path,
             base_text,
             integer,
+            max_memory,
         };
         // Fixed overrides and the first run's scene must make a valid scene
         // (built once here, so a bad plan fails before any run starts).
@@ -521,7 +543,8 @@ impl Plan {
             .parent()
             .map(Path::to_path_buf)
             .unwrap_or_default();
-        let built = build_scene(spec, &name, &base, Some(1)).map_err(|e| e.to_string())?;
+        let built = build_scene_within(spec, &name, &base, Some(1), plan.max_memory)
+            .map_err(|e| e.to_string())?;
         if let Some(t) = plan.spec.sweep.warm_start {
             plan.check_warm_start(t, &text, built.sim.settings.dt)?;
         }
@@ -580,6 +603,7 @@ impl Plan {
             base_path,
             base_text,
             integer,
+            max_memory: None,
         })
     }
 
@@ -618,7 +642,8 @@ impl Plan {
                 let text = self.scene_text(&at).map_err(refusal)?;
                 let name = format!("{} ({} at its {bound})", self.base_path.display(), p.name);
                 let spec = parse_scene(&text, &name).map_err(|e| refusal(e.to_string()))?;
-                build_scene(spec, &name, &base, Some(1)).map_err(|e| refusal(e.to_string()))?;
+                build_scene_within(spec, &name, &base, Some(1), self.max_memory)
+                    .map_err(|e| refusal(e.to_string()))?;
             }
         }
         Ok(())
@@ -715,7 +740,8 @@ impl Plan {
             .parent()
             .map(Path::to_path_buf)
             .unwrap_or_default();
-        let mut built = build_scene(spec, &name, &base, Some(1)).map_err(|e| e.to_string())?;
+        let mut built = build_scene_within(spec, &name, &base, Some(1), self.max_memory)
+            .map_err(|e| e.to_string())?;
         let every = built.sim.settings.rebuild_every;
         if every == 0 {
             return Err(perr(
@@ -1399,7 +1425,8 @@ pub fn run_one(
         }
         write_json(&into.join("params.json"), &params)?;
         let spec = parse_scene(&text, &name).map_err(|e| e.to_string())?;
-        let built = build_scene(spec, &name, &base, Some(1)).map_err(|e| e.to_string())?;
+        let built = build_scene_within(spec, &name, &base, Some(1), plan.max_memory)
+            .map_err(|e| e.to_string())?;
         let opts = RunOptions {
             out: into.to_path_buf(),
             resume: own || warm.is_some(),

@@ -7,7 +7,9 @@
 //! Must not: step the simulation or write output.
 
 use super::error::SceneError;
-use super::insert::{Template, TemplateKind, insert_lattice, insert_random, read_lammps_data};
+use super::insert::{
+    Template, TemplateKind, insert_lattice, insert_random, lammps_data_atom_count, read_lammps_data,
+};
 use super::shapes::NamedShape;
 use super::{SceneFile, WallSpec};
 use crate::Vec3;
@@ -58,6 +60,14 @@ pub struct Derived {
     pub spheres: usize,
     /// Estimated memory of the run [bytes].
     pub memory_bytes: usize,
+    /// Estimated memory from the scene's counts before anything is built:
+    /// inserted and charged particles with their clump members [bytes].
+    /// The scene is refused when it exceeds `memory_limit_bytes`.
+    pub memory_estimate_bytes: u64,
+    /// The limit the estimate was held to [bytes].
+    pub memory_limit_bytes: u64,
+    /// Where the limit comes from.
+    pub memory_limit_source: String,
     /// Effects the scene enables, in stage order of registration.
     pub effects: Vec<String>,
     pub warnings: Vec<String>,
@@ -174,13 +184,207 @@ fn material_id(
         })
 }
 
+/// The memory limit where none is given and `/proc/meminfo` cannot be
+/// read [bytes] (16 GiB).
+pub const FALLBACK_MEMORY_LIMIT: u64 = 16 << 30;
+
+/// The machine's physical memory (`MemTotal` of `/proc/meminfo`) [bytes].
+pub fn physical_memory() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemTotal:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    kib.checked_mul(1024).filter(|&b| b > 0)
+}
+
+/// The memory limit a scene is held to and where it comes from: `given`
+/// (`--max-memory`), else the machine's physical memory, else
+/// [`FALLBACK_MEMORY_LIMIT`].
+pub fn memory_limit(given: Option<u64>) -> (u64, String) {
+    match (given, physical_memory()) {
+        (Some(b), _) => (b, "--max-memory".into()),
+        (None, Some(b)) => (
+            b,
+            "this machine's physical memory, MemTotal in /proc/meminfo".into(),
+        ),
+        (None, None) => (
+            FALLBACK_MEMORY_LIMIT,
+            "the default where /proc/meminfo cannot be read".into(),
+        ),
+    }
+}
+
+/// A byte count for people: "12.3 MiB", "1.5 TiB".
+pub fn format_bytes(b: u64) -> String {
+    let units = ["B", "KiB", "MiB", "GiB", "TiB", "PiB", "EiB"];
+    let mut x = b as f64;
+    let mut u = 0;
+    while x >= 1024.0 && u + 1 < units.len() {
+        x /= 1024.0;
+        u += 1;
+    }
+    if u == 0 {
+        format!("{b} B")
+    } else {
+        format!("{x:.1} {}", units[u])
+    }
+}
+
+/// What the scene's counts imply before anything is built: spheres and
+/// clump bodies of every insert and charged layer, their bytes, and the
+/// field that asks for the most (named when the scene is refused).
+struct MemoryEstimate {
+    spheres: u128,
+    bytes: u128,
+    largest: Option<(String, String, u128)>,
+}
+
+/// Bytes of one clump body (its columns in `BodySet`).
+const BODY_BYTES: u128 = 8 + 24 * 8 + 32 + 2 + 4;
+/// Bytes per clump member on top of the sphere's own (member index, offset).
+const MEMBER_BYTES: u128 = 4 + 24;
+
+/// Estimates the memory of a scene from its counts: `[[insert]]` counts
+/// (a data file's atoms from its header), the charged layers (all
+/// `charging.max_layers` of them; with no limit, the fill and one cycle,
+/// so at least what one charge adds), each instance with its clump members.
+/// Allocates nothing per particle.
+fn estimate_scene_memory(
+    spec: &SceneFile,
+    templates: &[Template],
+    base_dir: &Path,
+) -> MemoryEstimate {
+    let per_sphere = estimate_memory(
+        1,
+        if spec.contact.rolling == "epsd" {
+            RollingModel::Epsd { damping_ratio: 0.0 }
+        } else {
+            RollingModel::None
+        },
+        [spec.periodic.x, spec.periodic.y, spec.periodic.z]
+            .iter()
+            .any(Option::is_some),
+    ) as u128;
+    let bytes_of = |t: Option<&Template>, n: u128| -> (u128, u128) {
+        let members = t.map_or(1, Template::spheres_per_particle) as u128;
+        let clump = t.is_some_and(|t| matches!(t.kind, TemplateKind::Clump { .. }));
+        let spheres = n.saturating_mul(members);
+        let mut bytes = spheres.saturating_mul(per_sphere);
+        if clump {
+            bytes = bytes
+                .saturating_add(n.saturating_mul(BODY_BYTES))
+                .saturating_add(spheres.saturating_mul(MEMBER_BYTES));
+        }
+        (spheres, bytes)
+    };
+    let template = |name: &Option<String>| {
+        name.as_ref()
+            .and_then(|n| templates.iter().find(|t| &t.name == n))
+    };
+    let mut est = MemoryEstimate {
+        spheres: 0,
+        bytes: 0,
+        largest: None,
+    };
+    let mut add = |field: String, value: String, t: Option<&Template>, n: u128| {
+        let (spheres, bytes) = bytes_of(t, n);
+        est.spheres = est.spheres.saturating_add(spheres);
+        est.bytes = est.bytes.saturating_add(bytes);
+        if est.largest.as_ref().is_none_or(|l| bytes > l.2) {
+            est.largest = Some((field, value, bytes));
+        }
+    };
+    for (i, ins) in spec.insert.iter().enumerate() {
+        match ins.method.as_str() {
+            "file" => {
+                let n = ins
+                    .file
+                    .as_ref()
+                    .and_then(|f| lammps_data_atom_count(&base_dir.join(f)))
+                    .unwrap_or(0);
+                let t = ins
+                    .templates_by_type
+                    .first()
+                    .and_then(|n| templates.iter().find(|t| &t.name == n));
+                let file = ins.file.clone().unwrap_or_default();
+                add(
+                    format!("insert[{i}].file"),
+                    format!("{file} ({n} atoms)"),
+                    t,
+                    n as u128,
+                );
+            }
+            _ => {
+                let n = ins.count.unwrap_or(0);
+                add(
+                    format!("insert[{i}].count"),
+                    n.to_string(),
+                    template(&ins.template),
+                    n as u128,
+                );
+            }
+        }
+    }
+    if let Some(c) = &spec.charging {
+        let fill = c.fill_layers.min(c.layers.len());
+        let cycle = c.layers.len() - fill;
+        // How often each layer is charged: the fill layers once, then the
+        // cycle in turn, until max_layers (0: no end; counted once each).
+        let n = c.max_layers as u128;
+        let times = |k: usize| -> u128 {
+            if n == 0 {
+                1
+            } else if k < fill {
+                u128::from(n > k as u128)
+            } else {
+                let rest = n.saturating_sub(fill as u128);
+                let cycle = cycle.max(1) as u128;
+                rest / cycle + u128::from(((k - fill) as u128) < rest % cycle)
+            }
+        };
+        for (k, l) in c.layers.iter().enumerate() {
+            let t = templates.iter().find(|t| t.name == l.template);
+            for (z, zone) in l.zones.iter().enumerate() {
+                let times = times(k);
+                let value = if times == 1 {
+                    zone.count.to_string()
+                } else {
+                    format!("{} (charged {times} times)", zone.count)
+                };
+                add(
+                    format!("charging.layers[{k}].zones[{z}].count"),
+                    value,
+                    t,
+                    (zone.count as u128).saturating_mul(times),
+                );
+            }
+        }
+    }
+    est
+}
+
 /// Validates and builds a scene. `base_dir` resolves files the scene names;
-/// `threads` overrides `run.threads` when given.
+/// `threads` overrides `run.threads` when given. The scene's memory is
+/// held to the default limit ([`memory_limit`]).
 pub fn build_scene(
     spec: SceneFile,
     file: &str,
     base_dir: &Path,
     threads: Option<usize>,
+) -> Result<BuiltScene, SceneError> {
+    build_scene_within(spec, file, base_dir, threads, None)
+}
+
+/// [`build_scene`] with the memory limit `max_memory` [bytes] (`None`: the
+/// default, [`memory_limit`]). The estimate from the scene's counts is
+/// made before anything that allocates per particle, and a scene above
+/// the limit is refused naming the field that asks for the most, the
+/// figure and the limit.
+pub fn build_scene_within(
+    spec: SceneFile,
+    file: &str,
+    base_dir: &Path,
+    threads: Option<usize>,
+    max_memory: Option<u64>,
 ) -> Result<BuiltScene, SceneError> {
     let ctx = Ctx { file };
     // NOTE: both are checked before anything is allocated; `check` builds
@@ -195,6 +399,27 @@ pub fn build_scene(
     }
     let table = build_materials(&ctx, &spec)?;
     let templates = build_templates(&ctx, &spec, &table)?;
+    // NOTE: before the walls, the world and the insertion: nothing is
+    // allocated per particle yet (a count of 1e9 used to be inserted, and
+    // the machine's memory exhausted, before any figure was printed).
+    let (limit, limit_source) = memory_limit(max_memory);
+    let estimate = estimate_scene_memory(&spec, &templates, base_dir);
+    let estimate_bytes = u64::try_from(estimate.bytes).unwrap_or(u64::MAX);
+    if estimate.bytes > u128::from(limit) {
+        let (field, value, _) = estimate.largest.unwrap_or_default();
+        return Err(ctx.err(
+            field,
+            value,
+            format!(
+                "the scene's particles need about {} ({} spheres with their clump members, \
+                 from the insert counts and charged layers), above the memory limit of {} \
+                 ({limit_source}); lower the count, or give a higher limit with --max-memory",
+                format_bytes(estimate_bytes),
+                estimate.spheres,
+                format_bytes(limit)
+            ),
+        ));
+    }
     let walls = build_walls(&ctx, &spec, base_dir)?;
     let gravity = ctx.vec("gravity", spec.gravity)?;
     let max_radius = templates
@@ -335,6 +560,9 @@ pub fn build_scene(
     derived.particles = particles;
     derived.spheres = spheres;
     derived.memory_bytes = estimate_memory(spheres, rolling, periodic);
+    derived.memory_estimate_bytes = estimate_bytes;
+    derived.memory_limit_bytes = limit;
+    derived.memory_limit_source = limit_source;
     let sim = Simulation::new(world, settings, effects)
         .map_err(|e| ctx.err("run.threads", spec.run.threads, e))?;
     derived.effects = effect_list(&sim, rolling);
@@ -1309,6 +1537,9 @@ fn derive_numerics(
         particles: 0,
         spheres: 0,
         memory_bytes: 0,
+        memory_estimate_bytes: 0,
+        memory_limit_bytes: 0,
+        memory_limit_source: String::new(),
         effects: Vec::new(),
         warnings,
     })

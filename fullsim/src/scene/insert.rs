@@ -380,6 +380,37 @@ pub struct DataAtom {
     pub pos: Vec3,
 }
 
+/// How many atoms a LAMMPS data file places, for the memory estimate made
+/// before anything is read into memory: the header's `N atoms`, else the
+/// lines of its `Atoms` section, counted as they stream past. `None` when
+/// the file cannot be read (inserting it reports that).
+pub fn lammps_data_atom_count(path: &std::path::Path) -> Option<u64> {
+    use std::io::BufRead;
+    let file = std::io::BufReader::new(std::fs::File::open(path).ok()?);
+    let mut in_atoms = false;
+    let mut lines = 0u64;
+    for line in file.lines() {
+        let line = line.ok()?;
+        let body = line.split('#').next().unwrap_or("").trim();
+        if body.is_empty() {
+            continue;
+        }
+        if !in_atoms && body.ends_with("atoms") {
+            if let Some(n) = body.split_whitespace().next().and_then(|w| w.parse().ok()) {
+                return Some(n);
+            }
+        } else if body.starts_with("Atoms") {
+            in_atoms = true;
+        } else if in_atoms {
+            if body.chars().next().is_some_and(|c| c.is_ascii_alphabetic()) {
+                break;
+            }
+            lines += 1;
+        }
+    }
+    Some(lines)
+}
+
 /// Reads the `Atoms` section of a LAMMPS data file of atom style sphere
 /// (`id type diameter density x y z`). Errors name the line.
 pub fn read_lammps_data(text: &str) -> Result<Vec<DataAtom>, String> {

@@ -15,7 +15,8 @@ pub mod shapes;
 pub mod overrides;
 
 pub use build::{
-    BuiltScene, Derived, MAX_STEPS, MAX_THREADS_PER_CORE, build_scene, derive, max_threads,
+    BuiltScene, Derived, FALLBACK_MEMORY_LIMIT, MAX_STEPS, MAX_THREADS_PER_CORE, build_scene,
+    build_scene_within, derive, format_bytes, max_threads, memory_limit, physical_memory,
     threads_refusal,
 };
 pub use error::SceneError;
