@@ -17,7 +17,9 @@
 //! - `runs/run-NNNN/scene.toml` (the overridden scene), `params.json`, the
 //!   run's output (`summary.json`, `series.csv`, `checkpoint.bin`, frames)
 //!   and `done.json`, written last: a run without it is unfinished and is
-//!   resumed from its checkpoint (or restarted) by the next sweep.
+//!   resumed from its checkpoint (or restarted) by the next sweep; a
+//!   restart over an earlier attempt's files is written into
+//!   `runs/.run-NNNN.new-PID` and replaces the folder whole.
 
 use hoogoven_fullsim::io::{SceneInfo, write_atomic};
 use hoogoven_fullsim::rng::Pcg32;
@@ -25,9 +27,6 @@ use hoogoven_fullsim::run::{RunOptions, run_scene};
 use hoogoven_fullsim::scene::overrides::{apply_overrides, get_value};
 use hoogoven_fullsim::scene::{build_scene_within, parse_scene, scene_hash};
 use run_folder::RunFolder;
-
-#[path = "../run_folder.rs"]
-mod run_folder;
 use serde::Deserialize;
 use serde_json::{Value as Json, json};
 use std::collections::BTreeMap;
@@ -35,6 +34,11 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
+
+// The run-folder rule of `hoogoven run`, by path: this file is included by
+// the accuracy test too, which sees none of the binary's modules.
+#[path = "../run_folder.rs"]
+mod run_folder;
 
 /// Format tag of `sweep.json`.
 pub const MANIFEST_FORMAT: &str = "hoogoven-sweep/1";
