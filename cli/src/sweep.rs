@@ -98,7 +98,13 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
         // Slurm writes the tasks' logs into OUT: it must exist at submission.
         std::fs::create_dir_all(out)
             .map_err(|e| format!("{}: cannot create the sweep folder: {e}", out.display()))?;
-        let text = engine::slurm_script(plan_path, out, &plan.spec.sweep.name, tasks);
+        let text = engine::slurm_script(
+            plan_path,
+            out,
+            &plan.spec.sweep.name,
+            tasks,
+            args.max_memory,
+        );
         hoogoven_fullsim::io::write_atomic(script, text.as_bytes()).map_err(|e| e.to_string())?;
         eprintln!(
             "wrote {} ({tasks} array tasks for {} runs); submit with: sbatch {}",

@@ -508,4 +508,22 @@ fn a_scene_beyond_the_memory_limit_is_refused_by_check_run_and_sweep() {
         LIMIT,
     );
     assert!(o.ok, "{}", o.stderr);
+    // A Slurm script's tasks are held to the limit the sweep was given.
+    let slurm = [
+        "sweep",
+        "plan.toml",
+        "--out",
+        "sweep",
+        "--max-memory",
+        "1GiB",
+        "--slurm",
+        "job.sh",
+    ];
+    let o = hoogoven(&dir, &slurm, LIMIT);
+    assert!(o.ok, "{}", o.stderr);
+    let script = std::fs::read_to_string(dir.join("job.sh")).unwrap();
+    assert!(
+        script.contains("/1\" --max-memory 1073741824\n"),
+        "{script}"
+    );
 }

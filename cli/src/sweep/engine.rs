@@ -1579,8 +1579,15 @@ pub fn execute(
     Ok(r)
 }
 
-/// A Slurm job-array script running `tasks` shards of the plan.
-pub fn slurm_script(plan: &Path, out: &Path, name: &str, tasks: usize) -> String {
+/// A Slurm job-array script running `tasks` shards of the plan (each held
+/// to `max_memory` bytes when given, as the sweep that wrote it).
+pub fn slurm_script(
+    plan: &Path,
+    out: &Path,
+    name: &str,
+    tasks: usize,
+    max_memory: Option<u64>,
+) -> String {
     let abs = |p: &Path| {
         std::fs::canonicalize(p)
             .or_else(|_| std::env::current_dir().map(|d| d.join(p)))
@@ -1613,12 +1620,13 @@ pub fn slurm_script(plan: &Path, out: &Path, name: &str, tasks: usize) -> String
          #SBATCH --output={out_d}/slurm-%A_%a.out\n\
          set -euo pipefail\n\
          HOOGOVEN=\"${{HOOGOVEN:-hoogoven}}\"\n\
-         \"$HOOGOVEN\" sweep {plan_q} --out {out_q} --jobs 1 --shard \"${{SLURM_ARRAY_TASK_ID}}/{tasks}\"\n",
+         \"$HOOGOVEN\" sweep {plan_q} --out {out_q} --jobs 1 --shard \"${{SLURM_ARRAY_TASK_ID}}/{tasks}\"{limit}\n",
         plan_d = plan.display(),
         out_d = out.display(),
         plan_q = q(&plan),
         out_q = q(&out),
         last = tasks.saturating_sub(1),
+        limit = max_memory.map_or(String::new(), |b| format!(" --max-memory {b}")),
     )
 }
 
