@@ -193,6 +193,10 @@ fn run(u: f64, ckpt: &Path) -> Outcome {
 }
 
 #[test]
+#[cfg_attr(
+    not(feature = "heavy"),
+    ignore = "heavy: cargo test --release -p hoogoven-fullsim --features heavy"
+)]
 fn more_gas_unloads_the_hearth() {
     let dir = std::env::temp_dir().join(format!("hoogoven-case-iii-ci-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();

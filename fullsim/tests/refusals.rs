@@ -80,33 +80,47 @@ fn the_unchanged_scene_builds() {
 
 #[test]
 fn a_density_whose_step_underflows_to_zero_is_refused() {
-    // The contact time of a 1e-308 kg/m^3 bead underflows to 0 s: dt = 0.
+    // A 1e-308 kg/m^3 bead (its contact time underflows to 0 s: dt = 0) is
+    // refused at its density, which lies outside any solid's, written short.
     let msg = refusal(
         "density = 2500",
         "density = 1e-308",
+        Some(1),
+        "materials[0].density",
+    );
+    for needle in ["1e-308", "must be in [0.001, 1e9]", "kg/m^3"] {
+        assert!(msg.contains(needle), "lacks {needle:?}: {msg}");
+    }
+}
+
+#[test]
+fn a_modulus_whose_contact_time_underflows_is_refused() {
+    // E^2 of a 1e308 Pa modulus overflows: the contact time comes out 0 s.
+    let msg = refusal(
+        "shear_modulus = 1e7",
+        "shear_modulus = 1e308",
         Some(1),
         "materials[0]",
     );
     for needle in [
         "\"glass\"",
-        "density 1e-308",
+        "shear_modulus 1e308 Pa",
         "Hertz contact time",
         "0e0 s",
-        "kg/m^3",
     ] {
         assert!(msg.contains(needle), "lacks {needle:?}: {msg}");
     }
 }
 
 #[test]
-fn moduli_whose_rayleigh_time_overflows_are_refused() {
+fn moduli_whose_time_scales_leave_the_floats_are_refused() {
     let msg = refusal(
-        "density = 2500\nshear_modulus = 1e7",
-        "density = 1e300\nshear_modulus = 1e-300",
+        "shear_modulus = 1e7",
+        "shear_modulus = 1e-300",
         Some(1),
         "materials[0]",
     );
-    assert!(msg.contains("Rayleigh time comes out as inf s"), "{msg}");
+    assert!(msg.contains("comes out as inf s"), "{msg}");
     assert!(msg.contains("shear_modulus 1e-300 Pa"), "{msg}");
 }
 

@@ -83,6 +83,16 @@ pub struct BuiltScene {
     pub rng: Pcg32,
 }
 
+/// A number as an error shows it: plain where that is short, in exponent
+/// form beyond (1e308 is not written as 309 digits).
+fn short(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-4..1e9).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
 /// Largest step accepted, as a fraction of the Rayleigh time.
 pub const MAX_DT_OVER_RAYLEIGH: f64 = 0.5;
 /// Fewest steps accepted per Hertz impact at the expected impact speed.
@@ -131,7 +141,11 @@ impl Ctx<'_> {
         if v.is_finite() && v > 0.0 {
             Ok(v)
         } else {
-            Err(self.err(field, v, format!("must be a finite number > 0 {unit}")))
+            Err(self.err(
+                field,
+                short(v),
+                format!("must be a finite number > 0 {unit}"),
+            ))
         }
     }
 
@@ -146,7 +160,11 @@ impl Ctx<'_> {
         if v.is_finite() && v >= lo && v <= hi {
             Ok(v)
         } else {
-            Err(self.err(field, v, format!("must be in [{lo}, {hi}] ({what})")))
+            Err(self.err(
+                field,
+                short(v),
+                format!("must be in [{}, {}] ({what})", short(lo), short(hi)),
+            ))
         }
     }
 
@@ -628,7 +646,9 @@ fn build_materials(ctx: &Ctx, spec: &SceneFile) -> Result<MaterialTable, SceneEr
         if spec.materials[..i].iter().any(|o| o.name == m.name) {
             return Err(ctx.err(f("name"), format!("\"{}\"", m.name), "must be unique"));
         }
-        ctx.positive(&f("density"), m.density, "kg/m^3")?;
+        // Any solid, and density-scaled ones far beyond (1e9 kg/m^3); an
+        // absurd density gives steps of seconds that no check below sees.
+        ctx.in_range(&f("density"), m.density, 1e-3, 1e9, "kg/m^3")?;
         ctx.positive(&f("shear_modulus"), m.shear_modulus, "Pa")?;
         if !(m.poisson.is_finite() && m.poisson > -1.0 && m.poisson <= 0.5) {
             return Err(ctx.err(f("poisson"), m.poisson, "must be in (-1, 0.5]"));
@@ -1298,7 +1318,7 @@ fn derive_numerics(
             - zs.iter().cloned().fold(f64::INFINITY, f64::min)
     };
     let impact = match spec.run.impact_speed {
-        Some(v) => ctx.positive("run.impact_speed", v, "m/s")?,
+        Some(v) => ctx.in_range("run.impact_speed", v, 1e-6, 1e4, "m/s")?,
         None => (2.0 * gravity.norm() * height).sqrt().max(1.0),
     };
     // Which material sets each time scale, for the refusals below.

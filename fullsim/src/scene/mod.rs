@@ -505,7 +505,20 @@ fn default_checkpoint() -> u64 {
 
 /// Parses scene text; `file` names it in errors.
 pub fn parse_scene(text: &str, file: &str) -> Result<SceneFile, SceneError> {
-    toml::from_str(text).map_err(|e| SceneError::parse(file, text, &e))
+    let de = toml::Deserializer::parse(text).map_err(|e| SceneError::parse(file, text, &e))?;
+    serde_path_to_error::deserialize(de).map_err(|e| {
+        let path = e.path().to_string();
+        let mut err = SceneError::parse(file, text, e.inner());
+        // The field's path in the scene ("contact.rolling",
+        // "materials[0].density"), where serde knows it.
+        if let SceneError::Parse { message, .. } = &mut err
+            && path != "."
+            && !path.is_empty()
+        {
+            *message = format!("{path}: {message}");
+        }
+        err
+    })
 }
 
 /// Stable hash of the scene text (FNV-1a 64), shown in summaries and checked
