@@ -1467,7 +1467,7 @@ fn scene_errors_name_field_value_and_range() {
     assert_error(
         "density = 2500",
         "density = -2500",
-        &["materials[0].density", "-2500", "> 0", "kg/m^3"],
+        &["materials[0].density", "-2500", "[0.001, 1e9]", "kg/m^3"],
     );
     assert_error(
         "template = \"ball\"",
