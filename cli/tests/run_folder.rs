@@ -10,7 +10,9 @@
 //! - an end time or thread count that cannot run is refused before any file
 //!   is written.
 
-use std::collections::BTreeMap;
+mod common;
+
+use common::{hoogoven, snapshot};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -145,60 +147,7 @@ fn scene(dir: &Path, name: &str, text: &str) -> PathBuf {
     p
 }
 
-/// What a finished `hoogoven` invocation left.
-struct Outcome {
-    ok: bool,
-    stderr: String,
-}
-
-/// Runs `hoogoven ARGS` in `dir`, killed (and the test failed) after
-/// `limit`; stderr goes to a file, so a chatty run cannot block on a pipe.
-fn hoogoven(dir: &Path, args: &[&str], limit: Duration) -> Outcome {
-    let log = dir.join(format!("stderr-{}.txt", args.join("_").replace('/', "_")));
-    let mut child = Command::new(env!("CARGO_BIN_EXE_hoogoven"))
-        .args(args)
-        .current_dir(dir)
-        .stdout(Stdio::null())
-        .stderr(std::fs::File::create(&log).unwrap())
-        .spawn()
-        .unwrap();
-    let t0 = Instant::now();
-    let status = loop {
-        if let Some(s) = child.try_wait().unwrap() {
-            break s;
-        }
-        if t0.elapsed() > limit {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("hoogoven {args:?} still running after {limit:?}");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    };
-    Outcome {
-        ok: status.success(),
-        stderr: std::fs::read_to_string(&log).unwrap(),
-    }
-}
-
 const LIMIT: Duration = Duration::from_secs(120);
-
-/// Every file under `dir`, by path relative to it, with its bytes.
-fn snapshot(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
-    fn walk(root: &Path, dir: &Path, out: &mut BTreeMap<PathBuf, Vec<u8>>) {
-        for e in std::fs::read_dir(dir).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                walk(root, &p, out);
-            } else {
-                let rel = p.strip_prefix(root).unwrap().to_path_buf();
-                out.insert(rel, std::fs::read(&p).unwrap());
-            }
-        }
-    }
-    let mut out = BTreeMap::new();
-    walk(dir, dir, &mut out);
-    out
-}
 
 /// Names of the entries of `dir`, sorted.
 fn names(dir: &Path) -> Vec<String> {

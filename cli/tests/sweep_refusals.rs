@@ -10,10 +10,11 @@
 //! - a scene whose particles would not fit in memory is refused by
 //!   `check`, `run` and `sweep` before anything is allocated.
 
-use std::collections::BTreeMap;
+mod common;
+
+use common::{hoogoven, snapshot};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// Twelve beads settling in an open box: 200 steps, a checkpoint every 100.
 const BEADS: &str = r#"
@@ -108,64 +109,7 @@ fn scratch(name: &str, plan_text: &str) -> PathBuf {
     dir
 }
 
-/// What a finished `hoogoven` invocation left.
-struct Outcome {
-    ok: bool,
-    stderr: String,
-}
-
-/// Runs `hoogoven ARGS` in `dir`, killed (and the test failed) after
-/// `limit`; stderr goes to a file outside `dir`, so a refusal can be
-/// checked to leave `dir` as it was.
-fn hoogoven(dir: &Path, args: &[&str], limit: Duration) -> Outcome {
-    let log = dir.with_extension(format!(
-        "{}.stderr",
-        args.join("_").replace(['/', '.'], "_")
-    ));
-    let mut child = Command::new(env!("CARGO_BIN_EXE_hoogoven"))
-        .args(args)
-        .current_dir(dir)
-        .stdout(Stdio::null())
-        .stderr(std::fs::File::create(&log).unwrap())
-        .spawn()
-        .unwrap();
-    let t0 = Instant::now();
-    let status = loop {
-        if let Some(s) = child.try_wait().unwrap() {
-            break s;
-        }
-        if t0.elapsed() > limit {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("hoogoven {args:?} still running after {limit:?}");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    };
-    Outcome {
-        ok: status.success(),
-        stderr: std::fs::read_to_string(&log).unwrap(),
-    }
-}
-
 const LIMIT: Duration = Duration::from_secs(60);
-
-/// Every file under `dir`, by path relative to it, with its bytes.
-fn snapshot(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
-    fn walk(root: &Path, dir: &Path, out: &mut BTreeMap<PathBuf, Vec<u8>>) {
-        for e in std::fs::read_dir(dir).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                walk(root, &p, out);
-            } else {
-                let rel = p.strip_prefix(root).unwrap().to_path_buf();
-                out.insert(rel, std::fs::read(&p).unwrap());
-            }
-        }
-    }
-    let mut out = BTreeMap::new();
-    walk(dir, dir, &mut out);
-    out
-}
 
 /// Runs `hoogoven ARGS` in `dir`, expects a refusal naming every one of
 /// `needles`, and checks that `dir` is byte for byte as it was.
