@@ -255,6 +255,15 @@ max = 5000.0
     std::fs::write(dir.join("plan.toml"), plan(2, &seed)).unwrap();
     refused(&dir, &args, &["parameters[0].path = scene.seed", "density"]);
 
+    // A `[fixed]` override on a swept field would be silently replaced.
+    let fixed = format!("{DENSITY}\n[fixed]\n\"materials.0.density\" = 2500.0\n");
+    std::fs::write(dir.join("plan.toml"), plan(2, &fixed)).unwrap();
+    refused(
+        &dir,
+        &args,
+        &["fixed.\"materials.0.density\"", "parameters[0] (density)"],
+    );
+
     // One parameter with two paths to one field is no conflict.
     let both = DENSITY.replace(
         "path = \"materials[name=glass].density\"",

@@ -387,7 +387,7 @@ impl Plan {
             }
             integer.push(is_int.unwrap_or(false));
         }
-        if let Some(e) = shared_field(file, &base_text, &base_name, &spec.parameters) {
+        if let Some(e) = shared_field(file, &base_text, &base_name, &spec.parameters, &spec.fixed) {
             return Err(e);
         }
         if spec
@@ -1163,6 +1163,7 @@ fn shared_field(
     base_text: &str,
     base_name: &str,
     parameters: &[ParameterSpec],
+    fixed: &toml::Table,
 ) -> Option<String> {
     let (first, second) = (1_000_001.0, 1_000_002.0);
     let overwritten = |p: &str, q: &str, q_value: toml::Value| {
@@ -1181,6 +1182,23 @@ fn shared_field(
     };
     for (i, a) in parameters.iter().enumerate() {
         for p in a.path.paths() {
+            // A `[fixed]` override is applied before the parameters: on the
+            // same field it would be silently replaced.
+            for k in fixed.keys() {
+                if overwritten(k, &p, toml::Value::Float(second)) {
+                    return Some(perr(
+                        file,
+                        &format!("fixed.\"{k}\""),
+                        &k,
+                        &format!(
+                            "a field no parameter sets: parameters[{i}] ({}) sets it too \
+                             (as {p}), and every run would hold the parameter's value, \
+                             not the fixed one",
+                            a.name
+                        ),
+                    ));
+                }
+            }
             if overwritten(&p, "scene.seed", toml::Value::Integer(second as i64)) {
                 return Some(perr(
                     file,
