@@ -152,39 +152,34 @@ fn pack(p: &ParticleSet, near: &mut [Near], kin: &mut [Kin]) {
         });
 }
 
-/// Asks the processor to bring `r`'s cache line into L2 (a hint, as
-/// [`prefetch`]).
-#[inline(always)]
-fn prefetch_l2<T>(r: &T) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        use core::arch::x86_64::{_MM_HINT_T1, _mm_prefetch};
-        // SAFETY: as in `prefetch`.
-        #[allow(unsafe_code)]
-        unsafe {
-            _mm_prefetch::<_MM_HINT_T1>((r as *const T).cast::<i8>());
-        }
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    let _ = r;
-}
-
 /// Asks the processor to bring `r`'s cache line into L1 (a hint: no bits
 /// change, nothing is read architecturally).
 #[inline(always)]
 fn prefetch<T>(r: &T) {
     #[cfg(target_arch = "x86_64")]
-    {
-        use core::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
-        // SAFETY: a prefetch of a valid reference's address cannot fault
-        // and has no architectural effect.
-        #[allow(unsafe_code)]
-        unsafe {
-            _mm_prefetch::<_MM_HINT_T0>((r as *const T).cast::<i8>());
-        }
-    }
+    prefetch_hint::<{ core::arch::x86_64::_MM_HINT_T0 }, T>(r);
     #[cfg(not(target_arch = "x86_64"))]
     let _ = r;
+}
+
+/// As [`prefetch`], into L2.
+#[inline(always)]
+fn prefetch_l2<T>(r: &T) {
+    #[cfg(target_arch = "x86_64")]
+    prefetch_hint::<{ core::arch::x86_64::_MM_HINT_T1 }, T>(r);
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = r;
+}
+
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn prefetch_hint<const HINT: i32, T>(r: &T) {
+    // SAFETY: a prefetch of a valid reference's address cannot fault and
+    // has no architectural effect.
+    #[allow(unsafe_code)]
+    unsafe {
+        core::arch::x86_64::_mm_prefetch::<HINT>((r as *const T).cast::<i8>());
+    }
 }
 
 /// Everything the pass reads.
